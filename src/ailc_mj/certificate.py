@@ -1,0 +1,109 @@
+"""Convergence certificate of one learning update, for the *true* plant.
+
+For the input-domain iteration matrix ``M = Q (I - L G)`` (:mod:`ailc_mj.laws`):
+
+- ``spectral_radius`` rho(M) < 1: the iteration converges asymptotically (for this fixed
+  gain). For the paper's law M is lower-triangular Toeplitz, so rho is closed-form.
+- ``sigma_max`` = ||M||_2 < 1: the iteration is a contraction, ``||U_(k+1) - U*||`` shrinks
+  every trial (the Banach argument of section 2). The paper conflates the two; with a wrong
+  model rho can be < 1 while sigma_max is huge, and the error grows by orders of magnitude
+  before it converges. Both are reported.
+
+``G`` is the true plant's lifted model: the experimenter knows it, the controller does not.
+sigma_max is the square root of the largest eigenvalue of ``M^T M``, found by Lanczos
+(ARPACK) on O(N) matrix-vector products, so no N x N matrix is formed; below
+``dense_limit`` samples it is computed from the dense M instead.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg
+
+from . import lifted
+from .laws import LawUpdate
+from .model import Array, DiscreteModel
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """rho(M) and ||M||_2 of ``M = Q (I - L G)``; NaN where they could not be computed."""
+
+    spectral_radius: float
+    sigma_max: float
+
+    @property
+    def monotonic(self) -> bool:
+        """True when the update is a 2-norm contraction (sigma_max < 1)."""
+        return self.sigma_max < 1.0
+
+    @property
+    def asymptotic(self) -> bool:
+        """True when the iteration converges asymptotically (rho < 1)."""
+        return self.spectral_radius < 1.0
+
+
+def iteration_matvec(update: LawUpdate, true: DiscreteModel, v: Array) -> Array:
+    """``M v = Q (v - L G v)`` (N,)."""
+    return update.filter(v - update.learn(lifted.apply(true, v)))
+
+
+def iteration_rmatvec(update: LawUpdate, true: DiscreteModel, v: Array) -> Array:
+    """``M^T v = (I - G^T L^T) Q^T v`` (N,)."""
+    w = update.filter_transpose(v)
+    return w - lifted.apply_transpose(true, update.learn_transpose(w))
+
+
+def iteration_matrix(update: LawUpdate, true: DiscreteModel, n: int) -> Array:
+    """The dense M (n x n), column by column. For small-n checks and analysis only."""
+    eye = np.eye(n)
+    return np.stack([iteration_matvec(update, true, eye[:, j]) for j in range(n)], axis=1)
+
+
+def certify(
+    update: LawUpdate,
+    true: DiscreteModel,
+    n: int,
+    *,
+    dense_limit: int = 300,
+    rtol: float = 1e-6,
+) -> Certificate:
+    """Certificate of ``update`` on trials of ``n`` samples of the plant ``true``.
+
+    Args:
+      update: the prepared learning law.
+      true: the true plant's discrete model.
+      n: samples per trial.
+      dense_limit: at or below this ``n`` use the dense M (exact to rounding).
+      rtol: Lanczos tolerance on sigma_max^2 above ``dense_limit``.
+    """
+    rho = update.spectral_radius(true)
+    with np.errstate(all="ignore"):
+        if n <= dense_limit:
+            m = iteration_matrix(update, true, n)
+            if not np.all(np.isfinite(m)):
+                return Certificate(float(rho) if rho is not None else math.inf, math.inf)
+            sigma = float(np.linalg.norm(m, 2))
+            if rho is None:
+                rho = float(np.max(np.abs(np.linalg.eigvals(m))))
+            return Certificate(float(rho), sigma)
+        op = scipy.sparse.linalg.LinearOperator(
+            (n, n),
+            matvec=lambda v: iteration_rmatvec(update, true, iteration_matvec(update, true, v)),
+            dtype=np.float64,
+        )
+        # A fixed start vector: results are reproducible, and no global random state is used.
+        v0 = np.random.default_rng(0).standard_normal(n)
+        try:
+            top = scipy.sparse.linalg.eigsh(
+                op, k=1, which="LA", v0=v0, tol=rtol, ncv=min(n, 24), return_eigenvectors=False
+            )
+            sigma = math.sqrt(max(float(top[0]), 0.0))
+        except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
+            sigma = math.nan
+    if not math.isfinite(sigma):
+        sigma = math.inf if math.isnan(sigma) is False else sigma
+    return Certificate(float(rho) if rho is not None else math.nan, sigma)

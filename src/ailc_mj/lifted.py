@@ -1,0 +1,71 @@
+"""The lifted (trial-domain) description of one trial, and the one array convention.
+
+Array convention, used by every module of ailc_mj (READING.md, eqs. 6-8):
+
+- A trial has ``N = round(T / dt)`` samples at the control period ``dt``.
+- ``U_k = [u_k(0) .. u_k(N-1)]``: the input of trial ``k``, held constant over each period
+  (zero-order hold). ``u_k(i)`` acts on ``[i dt, (i+1) dt)``.
+- ``Y_k = [y_k(1) .. y_k(N)]``: the output, shifted one sample, because ``u_k(i)`` first
+  shows in ``y_k(i+1)`` (``C Theta != 0``, relative degree one in discrete time).
+- ``R = [r(1) .. r(N)]`` on the same times as ``Y``; ``e_k = R - Y_k`` is trial ``k``'s error.
+- ``Y_k = G U_k + d x0`` with ``G`` the N x N lower-triangular Toeplitz matrix of Markov
+  parameters ``h_j = C Phi^(j-1) Theta`` (eq. 8; the paper prints N_p + 1 rows, an
+  off-by-one) and ``d x0`` the free response to the initial state.
+- Arrays of many trials stack trials on the first axis: ``(trials x N)``, row ``k`` = trial
+  ``k``.
+
+``G`` is never formed in the learning loop: ``G v`` is running the model, ``G^-1 z`` is
+running its inverse (the forward substitution of Appendix A is exactly that recursion), and
+``G^T``, ``G^-T`` follow from ``G^T = J G J`` (J the reversal) since G is Toeplitz. All four
+are O(N). :func:`lifted_matrix` builds the dense G only for small-N checks and analysis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+from numpy.typing import ArrayLike
+
+from .model import Array, DiscreteModel
+
+
+def apply(model: DiscreteModel, u: ArrayLike) -> Array:
+    """``G u`` (N,): the zero-initial-state response."""
+    return model.simulate(u)
+
+
+def apply_transpose(model: DiscreteModel, v: ArrayLike) -> Array:
+    """``G^T v`` (N,), as ``J G J v``."""
+    return model.simulate(np.asarray(v, dtype=np.float64)[::-1])[::-1]
+
+
+def solve(model: DiscreteModel, z: ArrayLike) -> Array:
+    """``G^-1 z`` (N,) by the inverse system, O(N) (Appendix A).
+
+    From ``a(q) Y = b(q) U`` with zero initial state, ``U = (a / b)(q) Y``: the recursion
+    ``u(i) = (z(i+1) - sum_j h_(j+1) u(i-j)) / h_1`` written with two-term filters. Its pole
+    is the model's zero (the sampling zero near -1 for this plant), so it is only as well
+    conditioned as G is near the Nyquist frequency.
+    """
+    h1 = model.first_markov
+    if h1 == 0.0:
+        raise ValueError("the model has C Theta = 0: the lifted G is singular")
+    return scipy.signal.lfilter(model.denominator, model.numerator, np.asarray(z, dtype=float))
+
+
+def solve_transpose(model: DiscreteModel, z: ArrayLike) -> Array:
+    """``G^-T z`` (N,), as ``J G^-1 J z``."""
+    return solve(model, np.asarray(z, dtype=np.float64)[::-1])[::-1]
+
+
+def lifted_matrix(model: DiscreteModel, n: int) -> Array:
+    """The dense N x N lifted G of eq. (8). For small-N checks and analysis only."""
+    h = model.markov(n)
+    return scipy.linalg.toeplitz(h, np.zeros(n))
+
+
+def solve_dense(model: DiscreteModel, z: ArrayLike) -> Array:
+    """``G^-1 z`` by forming G and forward substitution on it: the O(N^2) reference."""
+    z = np.asarray(z, dtype=np.float64)
+    return scipy.linalg.solve_triangular(lifted_matrix(model, z.shape[0]), z, lower=True)

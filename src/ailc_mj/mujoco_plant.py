@@ -1,0 +1,268 @@
+"""The MuJoCo plant: an MJCF slider on a spring and damper, one trial per native rollout.
+
+This is the only module that imports ``mujoco``.
+
+The MJCF file is the truth: the slide joint's ``stiffness`` k and ``damping`` c and the
+moving mass m (the subtree mass of the joint's body plus the joint armature) give
+``zeta = c / (2 sqrt(k m))`` and ``omega_n = sqrt(k / m)``. Config overrides replace k, c
+or m in the loaded model. A trial holds ``u(i)`` over each control period ``dt`` (``dt``
+must be a whole number of MJCF timesteps: the plant substeps) and runs in one
+``mujoco.rollout.rollout`` call. The output is the ``jointpos`` sensor at the end of each
+period, ``Y = [y(1) .. y(N)]`` (:mod:`ailc_mj.lifted`), plus white Gaussian noise of the
+sensor's ``noise`` standard deviation (MuJoCo stores that attribute but does not apply it).
+
+The integrator defaults to RK4 whatever the file says: at the control period it samples
+the plant like the exact ZOH model (to ~1e-13), while MuJoCo's semi-implicit Euler would
+add a plant-model mismatch (2e-4 relative, and it moves the discrete zero from about -1 to
+0). Choose ``integrator = "Euler"`` (or ``"file"``) to study that mismatch on purpose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from .model import Array, params_from_physical, physical_from_params
+from .plant import Measurement, PlantError
+
+INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+
+_BAD_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+
+
+class PlantConfigError(ValueError):
+    """The MJCF file or the plant settings cannot make the plant this tool needs."""
+
+
+@dataclass(frozen=True)
+class SliderGeometry:
+    """What a viewer needs to draw the plant, in world coordinates (m)."""
+
+    origin: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    half_size: tuple[float, float, float]
+    anchor: tuple[float, float, float] | None
+
+
+class MujocoPlant:
+    """A slider-spring-damper MJCF model run as the real plant (implements ``Plant``).
+
+    Args:
+      path: MJCF file.
+      dt: control period, s; a whole multiple of the (possibly overridden) timestep.
+      joint, actuator, sensor: names of the slide joint, its motor, its jointpos sensor.
+      zeta, omega_n: overrides of the file's truth (change k and c, keep m).
+      mass: override of the moving mass, kg (applied to the joint's body).
+      noise_std: override of the sensor's noise standard deviation, m.
+      timestep: override of the MJCF timestep, s.
+      integrator: "RK4" (default), "Euler", "implicit", "implicitfast", or "file".
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        dt: float,
+        joint: str = "slider",
+        actuator: str = "motor",
+        sensor: str = "position",
+        zeta: float | None = None,
+        omega_n: float | None = None,
+        mass: float | None = None,
+        noise_std: float | None = None,
+        timestep: float | None = None,
+        integrator: str = "RK4",
+    ) -> None:
+        path = Path(path)
+        if not path.is_file():
+            raise PlantConfigError(f"MJCF file {str(path)!r} does not exist; check plant.model")
+        try:
+            model = mujoco.MjModel.from_xml_path(str(path))
+        except ValueError as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else "parse error"
+            raise PlantConfigError(f"cannot load MJCF {str(path)!r}: {first}") from None
+        self._path = path
+        self._model = model
+        self._joint = self._find(mujoco.mjtObj.mjOBJ_JOINT, joint, "joint", "plant.joint")
+        if model.jnt_type[self._joint] != mujoco.mjtJoint.mjJNT_SLIDE:
+            raise PlantConfigError(f"joint {joint!r} in {path.name} is not a slide joint; the plant needs type=\"slide\"")
+        self._actuator = self._find(mujoco.mjtObj.mjOBJ_ACTUATOR, actuator, "actuator", "plant.actuator")
+        if (
+            model.actuator_trntype[self._actuator] != mujoco.mjtTrn.mjTRN_JOINT
+            or model.actuator_trnid[self._actuator, 0] != self._joint
+        ):
+            raise PlantConfigError(f"actuator {actuator!r} does not drive joint {joint!r}; set joint=\"{joint}\" on it")
+        if model.actuator_gear[self._actuator, 0] != 1.0:
+            raise PlantConfigError(
+                f"actuator {actuator!r} has gear {model.actuator_gear[self._actuator, 0]:g}; the input is the "
+                "joint force in N, so set gear=\"1\""
+            )
+        self._sensor = self._find(mujoco.mjtObj.mjOBJ_SENSOR, sensor, "sensor", "plant.sensor")
+        if (
+            model.sensor_type[self._sensor] != mujoco.mjtSensor.mjSENS_JOINTPOS
+            or model.sensor_objid[self._sensor] != self._joint
+        ):
+            raise PlantConfigError(f"sensor {sensor!r} is not a jointpos sensor of joint {joint!r}")
+        self._qadr = int(model.jnt_qposadr[self._joint])
+        self._vadr = int(model.jnt_dofadr[self._joint])
+        self._sadr = int(model.sensor_adr[self._sensor])
+        self._body = int(model.jnt_bodyid[self._joint])
+
+        if timestep is not None:
+            if not (math.isfinite(timestep) and timestep > 0):
+                raise PlantConfigError(f"plant.timestep must be a positive number of seconds, got {timestep}")
+            model.opt.timestep = timestep
+        if not (math.isfinite(dt) and dt > 0):
+            raise PlantConfigError(f"trial.dt must be a positive number of seconds, got {dt}")
+        ts = float(model.opt.timestep)
+        sub = round(dt / ts)
+        if sub < 1 or abs(sub * ts - dt) > 1e-9 * dt:
+            raise PlantConfigError(
+                f"dt = {dt:g} s is not a whole multiple of the MJCF timestep {ts:g} s; "
+                "change trial.dt or set plant.timestep to a divisor of it"
+            )
+        self._substeps = int(sub)
+        self._dt = float(dt)
+        if integrator != "file":
+            if integrator not in INTEGRATORS:
+                raise PlantConfigError(
+                    f"plant.integrator must be one of {sorted(INTEGRATORS) + ['file']}, got {integrator!r}"
+                )
+            model.opt.integrator = INTEGRATORS[integrator]
+
+        for name, value in (("mass", mass), ("zeta", zeta), ("omega_n", omega_n)):
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise PlantConfigError(f"plant.{name} must be a positive number, got {value}")
+        if mass is not None:
+            model.body_mass[self._body] += mass - self.mass
+            if model.body_mass[self._body] <= 0:
+                raise PlantConfigError(f"plant.mass = {mass} kg is below the mass of the slider's child bodies")
+            mujoco.mj_setConst(model, mujoco.MjData(model))
+        if zeta is not None or omega_n is not None:
+            z0, w0 = self.true_params
+            k, c = physical_from_params(self.mass, zeta if zeta is not None else z0, omega_n if omega_n is not None else w0)
+            model.jnt_stiffness[self._joint] = k
+            model.dof_damping[self._vadr] = c
+        k, c = self.stiffness, self.damping
+        if not (k > 0 and c > 0):
+            raise PlantConfigError(
+                f"joint {joint!r} needs positive stiffness and damping (got k = {k:g} N/m, c = {c:g} N s/m); "
+                "set them in the MJCF or override plant.zeta and plant.omega_n"
+            )
+        if noise_std is not None and not (math.isfinite(noise_std) and noise_std >= 0):
+            raise PlantConfigError(f"plant.noise_std must be >= 0 m, got {noise_std}")
+        self._noise_std = float(model.sensor_noise[self._sensor] if noise_std is None else noise_std)
+        self._data = mujoco.MjData(model)
+        self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+    def _find(self, kind: mujoco.mjtObj, name: str, what: str, key: str) -> int:
+        idx = mujoco.mj_name2id(self._model, kind, name)
+        if idx < 0:
+            raise PlantConfigError(f"MJCF {self._path.name} has no {what} named {name!r}; set {key} to one it has")
+        return int(idx)
+
+    # --- the truth ---------------------------------------------------------------------
+    @property
+    def mass(self) -> float:
+        """Moving mass: subtree mass of the joint's body plus the joint armature, kg."""
+        return float(self._model.body_subtreemass[self._body] + self._model.dof_armature[self._vadr])
+
+    @property
+    def stiffness(self) -> float:
+        return float(self._model.jnt_stiffness[self._joint])
+
+    @property
+    def damping(self) -> float:
+        return float(self._model.dof_damping[self._vadr])
+
+    @property
+    def true_params(self) -> tuple[float, float]:
+        """The truth ``(zeta, omega_n)`` of the loaded (and overridden) model."""
+        return params_from_physical(self.mass, self.stiffness, self.damping)
+
+    @property
+    def noise_std(self) -> float:
+        return self._noise_std
+
+    @property
+    def substeps(self) -> int:
+        return self._substeps
+
+    @property
+    def integrator(self) -> str:
+        value = int(self._model.opt.integrator)
+        return next(name for name, enum in INTEGRATORS.items() if int(enum) == value)
+
+    # --- Plant protocol ----------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self._dt
+
+    @property
+    def ctrlrange(self) -> tuple[float, float] | None:
+        if not self._model.actuator_ctrllimited[self._actuator]:
+            return None
+        lo, hi = self._model.actuator_ctrlrange[self._actuator]
+        return float(lo), float(hi)
+
+    def geometry(self) -> SliderGeometry:
+        """Pose and size of the slider for drawing (from the model at qpos = 0)."""
+        m, d = self._model, mujoco.MjData(self._model)
+        mujoco.mj_forward(m, d)
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == self._body]
+        half = tuple(float(v) for v in m.geom_size[geoms[0]]) if geoms else (0.05, 0.05, 0.05)
+        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "anchor")
+        anchor = tuple(float(v) for v in d.site_xpos[site]) if site >= 0 else None
+        return SliderGeometry(
+            origin=tuple(float(v) for v in d.xpos[self._body]),
+            axis=tuple(float(v) for v in d.xaxis[self._joint]),
+            half_size=half,
+            anchor=anchor,
+        )
+
+    def run_trial(self, u: Array, *, x0: Array, rng: np.random.Generator) -> Measurement:
+        """One trial: ``u`` (N,) in N held over each period, from ``x0`` = (m, m/s)."""
+        u = np.asarray(u, dtype=np.float64)
+        if u.ndim != 1:
+            raise PlantError(f"the input must have shape (N,), got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise PlantError("the input contains non-finite values; refusing to run the trial")
+        m, d = self._model, self._data
+        n, sub = u.shape[0], self._substeps
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._qadr] = x0[0]
+        d.qvel[self._vadr] = x0[1]
+        state0 = np.empty(mujoco.mj_stateSize(m, self._spec))
+        mujoco.mj_getState(m, d, state0, self._spec)
+        # Sensors are evaluated at the start of each step, so the reading at the end of
+        # period i (time i dt, step i*sub) appears in row i*sub: run one step more.
+        control = np.zeros((1, n * sub + 1, m.nu))
+        control[0, : n * sub, self._actuator] = np.repeat(u, sub)
+        state, sensordata = mujoco.rollout.rollout(m, d, state0[None], control)
+        bad = [w for w in _BAD_WARNINGS if d.warning[w].number > 0]
+        pos = sensordata[0, sub::sub, self._sadr][:n]
+        if bad or not np.all(np.isfinite(pos)):
+            names = ", ".join(mujoco.mjtWarning(w).name for w in bad) or "non-finite output"
+            raise PlantError(f"the MuJoCo simulation diverged ({names}); the input is too large for the plant")
+        # state row r is the state after step r+1: the end of period i is row i*sub - 1
+        vel = state[0, sub - 1 : n * sub : sub, 1 + m.nq + self._vadr]
+        applied = control[0, : n * sub : sub, self._actuator]
+        lim = self.ctrlrange
+        saturated = int(np.count_nonzero((applied < lim[0]) | (applied > lim[1]))) if lim else 0
+        y = pos + self._noise_std * rng.standard_normal(n) if self._noise_std > 0 else pos.copy()
+        return Measurement(y=y, position=pos.copy(), velocity=vel.copy(), saturated=saturated)
