@@ -1,0 +1,42 @@
+"""ailc_mj: adaptive iterative learning control on a MuJoCo slider-spring-damper plant.
+
+The public surface, re-exported from one module per concept:
+
+- :mod:`ailc_mj.model`: the nominal model, its discretization and sensitivities;
+- :mod:`ailc_mj.lifted`: the lifted trial description and the one array convention;
+- :mod:`ailc_mj.laws`: learning laws; :mod:`ailc_mj.certificate`: their convergence;
+- :mod:`ailc_mj.identification`: output-error identification;
+- :mod:`ailc_mj.plant` (protocol, linear plant) and :mod:`ailc_mj.mujoco_plant`;
+- :mod:`ailc_mj.loop`: the AILC loop; :mod:`ailc_mj.config`: configs and presets;
+- :mod:`ailc_mj.experiment`: config to run; :mod:`ailc_mj.storage`: runs on disk.
+"""
+
+from __future__ import annotations
+
+from .certificate import Certificate as Certificate
+from .certificate import certify as certify
+from .config import ConfigError as ConfigError
+from .config import ExperimentConfig as ExperimentConfig
+from .config import load_toml as load_toml
+from .config import preset_config as preset_config
+from .experiment import Experiment as Experiment
+from .experiment import build as build
+from .identification import Identification as Identification
+from .identification import IdentificationOptions as IdentificationOptions
+from .identification import TrialData as TrialData
+from .identification import identify as identify
+from .laws import InverseLaw as InverseLaw
+from .loop import LoopOptions as LoopOptions
+from .loop import Problem as Problem
+from .loop import Solution as Solution
+from .loop import Status as Status
+from .loop import TrialRecord as TrialRecord
+from .loop import run_ailc as run_ailc
+from .model import DiscreteModel as DiscreteModel
+from .model import SpringMassDamper as SpringMassDamper
+from .plant import LinearPlant as LinearPlant
+from .plant import Measurement as Measurement
+from .plant import Plant as Plant
+from .plant import PlantError as PlantError
+
+__version__ = "0.1.0"

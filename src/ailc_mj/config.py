@@ -1,0 +1,339 @@
+"""One validated, frozen configuration per experiment; presets; TOML files.
+
+A config has three sections, mirrored one-to-one in TOML::
+
+    [plant]        the real plant: MJCF file and overrides of its truth
+    [controller]   what the controller knows and does
+    [trial]        the time grid, the reference and the run
+
+Change a config with :func:`dataclasses.replace` (or :func:`with_overrides` for dotted
+keys); every constructor validates, and errors name the key, the expected and the received.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .model import DISCRETIZATIONS
+from .reference import REFERENCES
+
+MODES = ("ailc", "ilc")
+LAWS = ("inverse",)
+IDENTIFY_FROM = ("last", "all")
+PLANT_KINDS = ("mujoco", "linear")
+DEFAULT_MODEL = "models/slider_spring_damper.xml"
+
+
+class ConfigError(ValueError):
+    """A configuration value, key or file is not acceptable."""
+
+
+def _positive(name: str, value: Any, *, allow_none: bool = False) -> None:
+    if value is None and allow_none:
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise ConfigError(f"{name} must be a positive number, got {value!r}")
+
+
+def _pair(name: str, value: Any) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a pair [lo, hi] of numbers, got {value!r}") from None
+    return lo, hi
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ConfigError(f"{name} must be one of {list(choices)}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The real plant.
+
+    Attributes:
+      kind: "mujoco" (the MJCF plant) or "linear" (the exact discrete model, for tests).
+      model: MJCF file; relative paths are looked up in the working directory, then next to
+        the TOML file, then in the ailc_mj project.
+      zeta, omega_n: overrides of the file's truth (None keeps the file's k and c).
+      mass: override of the moving mass, kg (None keeps the file's).
+      noise_std: sensor-noise standard deviation, m (None: the MJCF sensor's ``noise``).
+      x0: initial state (position m, velocity m/s) of every trial.
+      timestep: override of the MJCF timestep, s (must divide trial.dt).
+      integrator: "RK4" (default), "Euler", "implicit", "implicitfast" or "file".
+      joint, actuator, sensor: names in the MJCF.
+    """
+
+    kind: str = "mujoco"
+    model: str = DEFAULT_MODEL
+    zeta: float | None = None
+    omega_n: float | None = None
+    mass: float | None = None
+    noise_std: float | None = None
+    x0: tuple[float, float] = (0.0, 0.0)
+    timestep: float | None = None
+    integrator: str = "RK4"
+    joint: str = "slider"
+    actuator: str = "motor"
+    sensor: str = "position"
+
+    def __post_init__(self) -> None:
+        _choice("plant.kind", self.kind, PLANT_KINDS)
+        for name in ("zeta", "omega_n", "mass", "timestep"):
+            _positive(f"plant.{name}", getattr(self, name), allow_none=True)
+        if self.noise_std is not None and not (
+            isinstance(self.noise_std, (int, float)) and math.isfinite(self.noise_std) and self.noise_std >= 0
+        ):
+            raise ConfigError(f"plant.noise_std must be >= 0 (m), got {self.noise_std!r}")
+        x0 = _pair("plant.x0", self.x0)
+        if not all(math.isfinite(v) for v in x0):
+            raise ConfigError(f"plant.x0 must be finite, got {list(self.x0)}")
+        object.__setattr__(self, "x0", x0)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """What the controller knows and does.
+
+    Attributes:
+      mode: "ailc" (identify after every trial) or "ilc" (keep the initial estimate).
+      law: the learning law; "inverse" is the paper's ``Gamma = (1 - lam) Ghat^-1``.
+      lam: designed contraction factor, 0 <= lam < 1 (0 is deadbeat).
+      zeta0, omega_n0: the initial estimate ``Phat0``.
+      mass: the known mass, kg (None: the plant's).
+      discretization: "zoh" (exact, default) or "taylor" (eqs. 3-4, order taylor_order).
+      zeta_bounds, omega_n_bounds: the known parameter box; must contain the initial estimate.
+      identify_from: "last" trial only, or "all" trials so far.
+      estimate_x0: estimate the initial state jointly instead of using plant.x0.
+      noise_std: assumed sensor noise for the identification weighting, m (None: the plant's).
+    """
+
+    mode: str = "ailc"
+    law: str = "inverse"
+    lam: float = 0.99
+    zeta0: float = 5.0
+    omega_n0: float = 5.0
+    mass: float | None = None
+    discretization: str = "zoh"
+    taylor_order: int = 2
+    zeta_bounds: tuple[float, float] = (0.001, 20.0)
+    omega_n_bounds: tuple[float, float] = (0.001, 20.0)
+    identify_from: str = "last"
+    estimate_x0: bool = False
+    noise_std: float | None = None
+
+    def __post_init__(self) -> None:
+        _choice("controller.mode", self.mode, MODES)
+        _choice("controller.law", self.law, LAWS)
+        _choice("controller.discretization", self.discretization, DISCRETIZATIONS)
+        _choice("controller.identify_from", self.identify_from, IDENTIFY_FROM)
+        if isinstance(self.lam, bool) or not isinstance(self.lam, (int, float)) or not (0.0 <= self.lam < 1.0):
+            raise ConfigError(f"controller.lam must satisfy 0 <= lam < 1, got {self.lam!r}")
+        _positive("controller.zeta0", self.zeta0)
+        _positive("controller.omega_n0", self.omega_n0)
+        _positive("controller.mass", self.mass, allow_none=True)
+        if isinstance(self.taylor_order, bool) or not isinstance(self.taylor_order, int) or self.taylor_order < 1:
+            raise ConfigError(f"controller.taylor_order must be an integer >= 1, got {self.taylor_order!r}")
+        for name, guess in (("zeta_bounds", self.zeta0), ("omega_n_bounds", self.omega_n0)):
+            lo, hi = _pair(f"controller.{name}", getattr(self, name))
+            if not (0.0 < lo < hi and math.isfinite(hi)):
+                raise ConfigError(f"controller.{name} must be [lo, hi] with 0 < lo < hi, got [{lo}, {hi}]")
+            if not lo <= guess <= hi:
+                what = name.removesuffix("_bounds") + "0"
+                raise ConfigError(
+                    f"controller.{name} [{lo}, {hi}] does not contain the initial estimate {what} = {guess}"
+                )
+            object.__setattr__(self, name, (lo, hi))
+        if self.noise_std is not None and not (isinstance(self.noise_std, (int, float)) and self.noise_std >= 0):
+            raise ConfigError(f"controller.noise_std must be >= 0 (m), got {self.noise_std!r}")
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """The time grid, the reference and the run.
+
+    Attributes:
+      dt: control period, s.
+      duration: trial length T, s; ``N = round(T / dt)`` samples.
+      iterations: learning updates; trials 0..iterations are run (>= 1).
+      reference: name of the reference (:mod:`ailc_mj.reference`).
+      seed: seed of the run's random generator (sensor noise).
+      tolerance: the run ends ``converged`` at the first trial whose error RMS is below
+        this, m.
+      divergence_factor: the run ends ``diverged`` when a trial's error RMS exceeds this
+        factor times the best trial's (or is not finite).
+    """
+
+    dt: float = 0.01
+    duration: float = 10.0
+    iterations: int = 5
+    reference: str = "paper"
+    seed: int = 0
+    tolerance: float = 1e-6
+    divergence_factor: float = 100.0
+
+    def __post_init__(self) -> None:
+        _positive("trial.dt", self.dt)
+        _positive("trial.duration", self.duration)
+        if isinstance(self.iterations, bool) or not isinstance(self.iterations, int) or self.iterations < 1:
+            raise ConfigError(f"trial.iterations must be an integer >= 1, got {self.iterations!r}")
+        if self.reference not in REFERENCES:
+            raise ConfigError(f"unknown reference {self.reference!r}; choose one of {sorted(REFERENCES)}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"trial.seed must be a non-negative integer, got {self.seed!r}")
+        if not (isinstance(self.tolerance, (int, float)) and self.tolerance >= 0):
+            raise ConfigError(f"trial.tolerance must be >= 0 (m), got {self.tolerance!r}")
+        if not (isinstance(self.divergence_factor, (int, float)) and self.divergence_factor > 1):
+            raise ConfigError(f"trial.divergence_factor must be > 1, got {self.divergence_factor!r}")
+        if round(self.duration / self.dt) < 2:
+            raise ConfigError(f"trial.duration / trial.dt must give at least 2 samples, got {self.duration}/{self.dt}")
+
+    @property
+    def samples(self) -> int:
+        """N = round(T / dt)."""
+        return int(round(self.duration / self.dt))
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """One experiment: plant, controller, trial; plus a name and where relative paths start."""
+
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    trial: TrialConfig = field(default_factory=TrialConfig)
+    name: str = "custom"
+    base_dir: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (JSON/TOML-able): the three sections and the name."""
+        out = {s: dataclasses.asdict(getattr(self, s)) for s in ("plant", "controller", "trial")}
+        out["name"] = self.name
+        return out
+
+
+SECTIONS: dict[str, type] = {"plant": PlantConfig, "controller": ControllerConfig, "trial": TrialConfig}
+
+
+def _did_you_mean(key: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(key, options, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(options)})"
+
+
+def from_dict(data: dict[str, Any], *, name: str = "custom", base_dir: str | None = None, base: ExperimentConfig | None = None) -> ExperimentConfig:
+    """Build a config from nested plain data, on top of ``base`` (default: the defaults)."""
+    base = base or ExperimentConfig()
+    sections: dict[str, Any] = {}
+    for key in data:
+        if key not in SECTIONS and key != "name":
+            raise ConfigError(f"unknown section [{key}]" + _did_you_mean(key, list(SECTIONS)))
+    for sec, cls in SECTIONS.items():
+        values = data.get(sec, {})
+        if not isinstance(values, dict):
+            raise ConfigError(f"[{sec}] must be a table, got {values!r}")
+        known = [f.name for f in dataclasses.fields(cls)]
+        for key in values:
+            if key not in known:
+                raise ConfigError(f"unknown key {sec}.{key}" + _did_you_mean(key, known))
+        try:
+            sections[sec] = dataclasses.replace(getattr(base, sec), **values)
+        except TypeError as exc:
+            raise ConfigError(f"[{sec}]: {exc}") from None
+    return ExperimentConfig(**sections, name=str(data.get("name", name)), base_dir=base_dir)
+
+
+def load_toml(path: str | Path) -> ExperimentConfig:
+    """Read a TOML config file (sections [plant], [controller], [trial])."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    preset = data.pop("preset", None)
+    base = preset_config(preset) if preset is not None else None
+    return from_dict(data, name=data.get("name", path.stem), base_dir=str(path.parent.resolve()), base=base)
+
+
+def with_overrides(config: ExperimentConfig, overrides: dict[str, Any]) -> ExperimentConfig:
+    """Apply dotted-key overrides such as ``{"controller.lam": 0.5}``."""
+    nested: dict[str, dict[str, Any]] = {}
+    for dotted, value in overrides.items():
+        sec, _, key = dotted.partition(".")
+        if sec not in SECTIONS or not key:
+            raise ConfigError(f"override {dotted!r} must be 'section.key' with section in {list(SECTIONS)}")
+        nested.setdefault(sec, {})[key] = value
+    return from_dict(nested, name=config.name, base_dir=config.base_dir, base=config)
+
+
+def resolve_model_path(config: ExperimentConfig) -> Path:
+    """Where the plant's MJCF file is: as given, next to the TOML, or in the project."""
+    p = Path(config.plant.model)
+    if p.is_absolute():
+        return p
+    candidates = [Path.cwd() / p]
+    if config.base_dir:
+        candidates.append(Path(config.base_dir) / p)
+    here = Path(__file__).resolve()
+    candidates += [here.parents[2] / p, here.parent / "_models" / p.name]
+    for c in candidates:
+        if c.is_file():
+            return c
+    return candidates[0]
+
+
+_PAPER = ExperimentConfig()
+
+
+def _preset(name: str, *, plant: dict[str, Any] | None = None, controller: dict[str, Any] | None = None, trial: dict[str, Any] | None = None) -> ExperimentConfig:
+    return ExperimentConfig(
+        plant=dataclasses.replace(_PAPER.plant, **(plant or {})),
+        controller=dataclasses.replace(_PAPER.controller, **(controller or {})),
+        trial=dataclasses.replace(_PAPER.trial, **(trial or {})),
+        name=name,
+    )
+
+
+_FINE = {"dt": 0.001}
+_FINE_PLANT = {"timestep": 0.001}
+
+PRESETS: dict[str, tuple[str, ExperimentConfig]] = {
+    "paper-case1": (
+        "case 1: AILC from Phat0 = [5, 5], lambda = 0.99, 5 updates (dt 0.01 s, T 10 s)",
+        _preset("paper-case1", controller={"zeta0": 5.0, "omega_n0": 5.0, "lam": 0.99}),
+    ),
+    "paper-case1-ilc": (
+        "case 1: fixed-parameter ILC from Phat0 = [5, 5], lambda = 0.99, 5 updates",
+        _preset("paper-case1-ilc", controller={"zeta0": 5.0, "omega_n0": 5.0, "lam": 0.99, "mode": "ilc"}),
+    ),
+    "paper-case2": (
+        "case 2: AILC from Phat0 = [0.08, 0.22], lambda = 0.99 (figures sweep 0.99/0.95/0.90), x0 = 0",
+        _preset("paper-case2", controller={"zeta0": 0.08, "omega_n0": 0.22, "lam": 0.99}),
+    ),
+    "paper-case1-fine": (
+        "case 1 on the fine grid: dt 0.001 s, N = 10000",
+        _preset("paper-case1-fine", plant=_FINE_PLANT, controller={"zeta0": 5.0, "omega_n0": 5.0}, trial=_FINE),
+    ),
+    "paper-case2-fine": (
+        "case 2 on the fine grid: dt 0.001 s, N = 10000",
+        _preset("paper-case2-fine", plant=_FINE_PLANT, controller={"zeta0": 0.08, "omega_n0": 0.22}, trial=_FINE),
+    ),
+    "deadbeat": (
+        "AILC from Phat0 = [5, 5] with lambda = 0 (deadbeat): tracks after one informative trial",
+        _preset("deadbeat", controller={"zeta0": 5.0, "omega_n0": 5.0, "lam": 0.0}),
+    ),
+}
+
+
+def preset_config(name: str) -> ExperimentConfig:
+    """The named preset (see :data:`PRESETS`)."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}" + _did_you_mean(name, list(PRESETS)))
+    return PRESETS[name][1]

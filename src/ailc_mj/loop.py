@@ -1,0 +1,360 @@
+"""The AILC loop: trial, identify, rebuild the gain, update the input; repeat.
+
+Which trial produced what (the convention of :mod:`ailc_mj.lifted`, and of every table and
+file this tool writes):
+
+- Trial ``k`` applies ``U_k`` (``U_0 = 0`` unless an initial input is given) and measures
+  ``Y_k``; its error is ``e_k = R - Y_k``.
+- After trial ``k`` the controller identifies ``Phat_k`` from the data (AILC) or keeps
+  ``Phat_0`` (fixed-parameter ILC), builds the law for the model ``Ghat(Phat_k)`` and
+  computes ``U_(k+1) = U_k + Gamma_k e_k``.
+- Record ``k`` holds ``U_k``, ``Y_k``, ``e_k`` *and* the estimate ``Phat_k`` and the
+  certificate of ``Gamma_k``: the ones used to compute ``U_(k+1)``.
+
+The run ends with a :class:`Status`: ``converged`` at the first trial whose error RMS is
+below the tolerance; ``diverged`` when a trial's error RMS exceeds ``divergence_factor``
+times the best so far, or is not finite, or the next input would not be finite (the
+plant never receives it; the best input seen is kept); ``plant_failed`` when the plant
+cannot run a trial; else ``max_iterations`` after trial ``iterations``.
+
+Side effects (printing, files, rerun) hang off :class:`Observer` objects; the loop itself
+does no I/O.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Literal, Protocol
+
+import numpy as np
+
+from .certificate import Certificate, certify
+from .identification import IdentificationOptions, IdStatus, TrialData, identify
+from .laws import LearningLaw
+from .model import Array, DiscreteModel, Discretization, SpringMassDamper
+from .plant import Plant, PlantError
+
+
+class Status(enum.Enum):
+    """How a run ended."""
+
+    CONVERGED = "converged"
+    DIVERGED = "diverged"
+    MAX_ITERATIONS = "max_iterations"
+    PLANT_FAILED = "plant_failed"
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """What the controller is asked to do, and what it knows.
+
+    Attributes:
+      reference: ``R = [r(1) .. r(N)]`` (N,), m.
+      dt: control period, s.
+      family: the nominal model family (mass known).
+      initial_estimate: ``Phat_0 = (zeta0, omega_n0)`` (2,).
+      x0: initial state of every trial (position m, velocity m/s).
+      discretization, taylor_order: how the controller discretizes its model.
+    """
+
+    reference: Array
+    dt: float
+    family: SpringMassDamper
+    initial_estimate: Array
+    x0: Array = field(default_factory=lambda: np.zeros(2))
+    discretization: Discretization = "zoh"
+    taylor_order: int = 2
+
+    @property
+    def samples(self) -> int:
+        return int(self.reference.shape[0])
+
+    def model(self, params: Array) -> DiscreteModel:
+        return self.family.discretize(params, self.dt, method=self.discretization, order=self.taylor_order)
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """How the loop runs.
+
+    Attributes:
+      iterations: learning updates; trials ``0..iterations`` are run unless stopped early.
+      adaptive: identify after each trial (AILC) or keep the initial estimate (ILC).
+      identification: bounds, weighting and search settings of the identification.
+      identify_from: fit the "last" trial or "all" trials so far.
+      x0_known: give the identification the true x0, or estimate it.
+      tolerance: error RMS (m) that ends the run ``converged``.
+      divergence_factor: error RMS growth over the best trial that ends it ``diverged``.
+    """
+
+    iterations: int = 5
+    adaptive: bool = True
+    identification: IdentificationOptions = field(default_factory=IdentificationOptions)
+    identify_from: Literal["last", "all"] = "last"
+    x0_known: bool = True
+    tolerance: float = 1e-6
+    divergence_factor: float = 100.0
+
+
+@dataclass(frozen=True, eq=False)
+class TrialRecord:
+    """Everything about trial ``k`` (see the module docstring for which is which).
+
+    Attributes:
+      k: trial index.
+      u, y, e: ``U_k``, ``Y_k``, ``e_k`` (N,) in N, m, m.
+      position, velocity: noise-free plant position (m) and velocity (m/s) (N,).
+      next_input: ``U_(k+1)`` (N,), or None if the run stopped before computing it.
+      rms_error, max_error: RMS and max-abs of ``e_k``, m.
+      input_peak: max-abs of ``U_k``, N.
+      saturated: samples of ``U_k`` clipped by the actuator limits.
+      estimate, std_errors: ``Phat_k`` and its standard errors (2,).
+      id_status: identification outcome ("fixed" in ILC mode, "skipped" when stopped).
+      certificate: rho and sigma_max of ``I - Gamma_k G`` for the true plant.
+      trial_seconds, controller_seconds: wall time of the plant trial and of the
+        controller's work (identification, update, certificate).
+    """
+
+    k: int
+    u: Array
+    y: Array
+    e: Array
+    position: Array
+    velocity: Array
+    next_input: Array | None
+    rms_error: float
+    max_error: float
+    input_peak: float
+    saturated: int
+    estimate: Array
+    std_errors: Array
+    id_status: str
+    id_iterations: int
+    certificate: Certificate
+    trial_seconds: float
+    controller_seconds: float
+
+    def metrics(self) -> dict[str, float | int | str]:
+        """The per-trial row of ``summary.json`` (plain floats)."""
+        return {
+            "k": self.k,
+            "rms_error": self.rms_error,
+            "max_error": self.max_error,
+            "zeta_hat": float(self.estimate[0]),
+            "omega_n_hat": float(self.estimate[1]),
+            "zeta_se": float(self.std_errors[0]),
+            "omega_n_se": float(self.std_errors[1]),
+            "input_peak": self.input_peak,
+            "saturated": self.saturated,
+            "spectral_radius": self.certificate.spectral_radius,
+            "sigma_max": self.certificate.sigma_max,
+            "id_status": self.id_status,
+            "id_iterations": self.id_iterations,
+            "trial_seconds": self.trial_seconds,
+            "controller_seconds": self.controller_seconds,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class RunInfo:
+    """What observers learn when a run starts."""
+
+    problem: Problem
+    law: LearningLaw
+    options: LoopOptions
+    true_params: Array | None
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A finished run: every trial, the status and the input worth keeping.
+
+    Attributes:
+      records: one :class:`TrialRecord` per trial run, ``records[k].k == k``.
+      status, message: how the run ended, and what to do about it.
+      best_k: the trial with the lowest error RMS; ``best_input`` is its ``U``.
+      stopped_at: the last trial run.
+    """
+
+    info: RunInfo
+    records: list[TrialRecord]
+    status: Status
+    message: str
+    best_k: int
+    best_input: Array
+
+    @property
+    def stopped_at(self) -> int:
+        return self.records[-1].k
+
+    def stack(self, name: str) -> Array:
+        """``(trials x N)`` array of ``u``, ``y``, ``e``, ``position`` or ``velocity``."""
+        return np.stack([getattr(r, name) for r in self.records])
+
+    @property
+    def rms(self) -> Array:
+        return np.array([r.rms_error for r in self.records])
+
+
+class Observer(Protocol):
+    """Receives the run as it happens. All methods are optional to act on."""
+
+    def on_start(self, info: RunInfo) -> None: ...
+
+    def on_trial(self, record: TrialRecord) -> None: ...
+
+    def on_finish(self, solution: Solution) -> None: ...
+
+
+_NAN2 = np.full(2, np.nan)
+
+
+def run_ailc(
+    problem: Problem,
+    law: LearningLaw,
+    plant: Plant,
+    *,
+    options: LoopOptions = LoopOptions(),
+    rng: np.random.Generator,
+    true_params: Array | None = None,
+    initial_input: Array | None = None,
+    observers: Sequence[Observer] = (),
+    history: Sequence[TrialRecord] = (),
+) -> Solution:
+    """Run (or continue) adaptive ILC of ``plant`` on ``problem`` with ``law``.
+
+    Args:
+      problem: reference, nominal model family, initial estimate.
+      law: the learning law (e.g. :class:`ailc_mj.laws.InverseLaw`).
+      plant: the real plant (anything implementing :class:`ailc_mj.plant.Plant`).
+      options: iterations, mode, identification, stopping rules.
+      rng: the generator for the plant's sensor noise (pass a seeded one).
+      true_params: the plant's true ``(zeta, omega_n)`` for the certificate, if known.
+      initial_input: ``U_0`` (N,); zeros by default.
+      observers: receive :meth:`Observer.on_start`, ``on_trial`` and ``on_finish``.
+      history: records of trials already run (to resume); the run continues after them
+        with the next input stored in the last one.
+    """
+    n = problem.samples
+    if abs(plant.dt - problem.dt) > 1e-12 * problem.dt:
+        raise ValueError(f"plant dt {plant.dt} s differs from the problem's dt {problem.dt} s")
+    u = np.zeros(n) if initial_input is None else np.asarray(initial_input, dtype=np.float64).copy()
+    if u.shape != (n,):
+        raise ValueError(f"initial input must have shape ({n},), got {u.shape}")
+    if not np.all(np.isfinite(u)):
+        raise ValueError("initial input contains non-finite values")
+
+    # The certificate is for the plant as it is: the exact (ZOH) model of the true plant.
+    true_model = None
+    if true_params is not None:
+        true_model = problem.family.discretize(np.asarray(true_params), problem.dt, method="zoh")
+    info = RunInfo(problem=problem, law=law, options=options, true_params=true_params)
+    for obs in observers:
+        _call(obs, "on_start", info)
+
+    records: list[TrialRecord] = list(history)
+    estimate = np.asarray(problem.initial_estimate, dtype=np.float64).copy()
+    if records:
+        last = records[-1]
+        if last.next_input is None:
+            raise ValueError(f"cannot resume: trial {last.k} has no next input")
+        u = last.next_input.copy()
+        estimate = last.estimate.copy()
+    data: list[TrialData] = []
+    if options.identify_from == "all":
+        data = [TrialData(r.u, r.y, problem.x0 if options.x0_known else None) for r in records]
+
+    status: Status | None = None
+    message = ""
+    for k in range(len(records), options.iterations + 1):
+        t0 = time.perf_counter()
+        try:
+            meas = plant.run_trial(u, x0=problem.x0, rng=rng)
+        except PlantError as exc:
+            status, message = Status.PLANT_FAILED, f"trial {k}: {exc}"
+            break
+        t1 = time.perf_counter()
+        e = problem.reference - meas.y
+        rms = float(np.sqrt(np.mean(e**2)))
+        best = min([r.rms_error for r in records] + [rms])
+        diverging = not math.isfinite(rms) or (bool(records) and rms > options.divergence_factor * best)
+
+        id_status, id_iters, std = "fixed", 0, _NAN2
+        next_u: Array | None = None
+        cert = Certificate(math.nan, math.nan)
+        if not diverging:
+            if options.adaptive:
+                trial = TrialData(u, meas.y, problem.x0 if options.x0_known else None)
+                data = data + [trial] if options.identify_from == "all" else [trial]
+                ident = identify(
+                    data,
+                    family=problem.family,
+                    dt=problem.dt,
+                    initial=estimate,
+                    options=_with_x0(options.identification, not options.x0_known),
+                    method=problem.discretization,
+                    order=problem.taylor_order,
+                )
+                id_status, id_iters, std = ident.status.value, ident.iterations, ident.std_errors
+                if ident.status is not IdStatus.NO_INFORMATION:
+                    estimate = ident.params
+            update = law.prepare(problem.model(estimate))
+            if true_model is not None:
+                cert = certify(update, true_model, n)
+            with np.errstate(all="ignore"):
+                next_u = update(u, e)
+            if not np.all(np.isfinite(next_u)):
+                next_u = None
+                status, message = Status.DIVERGED, f"trial {k}: the next input is not finite; keeping the best input"
+        else:
+            id_status = "skipped"
+        t2 = time.perf_counter()
+
+        rec = TrialRecord(
+            k=k, u=u, y=meas.y, e=e, position=meas.position, velocity=meas.velocity,
+            next_input=next_u, rms_error=rms, max_error=float(np.max(np.abs(e))),
+            input_peak=float(np.max(np.abs(u))), saturated=meas.saturated,
+            estimate=estimate.copy(), std_errors=np.asarray(std, dtype=float).copy(),
+            id_status=id_status, id_iterations=id_iters, certificate=cert,
+            trial_seconds=t1 - t0, controller_seconds=t2 - t1,
+        )
+        records.append(rec)
+        for obs in observers:
+            _call(obs, "on_trial", rec)
+
+        if diverging:
+            status = Status.DIVERGED
+            message = (
+                f"trial {k}: error RMS {rms:.3g} m is not finite or exceeds {options.divergence_factor:g} x the "
+                f"best ({best:.3g} m); stopped, keeping the best input. Try a smaller learning gain (larger lam), "
+                "AILC mode, or a better initial estimate"
+            )
+        elif status is None and rms < options.tolerance:
+            status, message = Status.CONVERGED, f"trial {k}: error RMS {rms:.3g} m is below the tolerance {options.tolerance:g} m"
+        if status is not None:
+            break
+        u = next_u  # type: ignore[assignment]
+    if status is None:
+        status = Status.MAX_ITERATIONS
+        message = f"ran all {options.iterations} learning updates; error RMS {records[-1].rms_error:.3g} m"
+    if not records:
+        raise PlantError(message)
+    best_k = int(np.argmin([r.rms_error if math.isfinite(r.rms_error) else math.inf for r in records]))
+    sol = Solution(info=info, records=records, status=status, message=message, best_k=best_k, best_input=records[best_k].u)
+    for obs in observers:
+        _call(obs, "on_finish", sol)
+    return sol
+
+
+def _with_x0(opts: IdentificationOptions, estimate_x0: bool) -> IdentificationOptions:
+    return opts if opts.estimate_x0 == estimate_x0 else replace(opts, estimate_x0=estimate_x0)
+
+
+def _call(obs: object, name: str, arg: object) -> None:
+    fn = getattr(obs, name, None)
+    if fn is not None:
+        fn(arg)
