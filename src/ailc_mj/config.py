@@ -198,7 +198,7 @@ class TrialConfig:
     @property
     def samples(self) -> int:
         """N = round(T / dt)."""
-        return int(round(self.duration / self.dt))
+        return round(self.duration / self.dt)
 
 
 @dataclass(frozen=True)
@@ -226,7 +226,9 @@ def _did_you_mean(key: str, options: list[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(options)})"
 
 
-def from_dict(data: dict[str, Any], *, name: str = "custom", base_dir: str | None = None, base: ExperimentConfig | None = None) -> ExperimentConfig:
+def from_dict(
+    data: dict[str, Any], *, name: str = "custom", base_dir: str | None = None, base: ExperimentConfig | None = None
+) -> ExperimentConfig:
     """Build a config from nested plain data, on top of ``base`` (default: the defaults)."""
     base = base or ExperimentConfig()
     sections: dict[str, Any] = {}
@@ -292,7 +294,13 @@ def resolve_model_path(config: ExperimentConfig) -> Path:
 _PAPER = ExperimentConfig()
 
 
-def _preset(name: str, *, plant: dict[str, Any] | None = None, controller: dict[str, Any] | None = None, trial: dict[str, Any] | None = None) -> ExperimentConfig:
+def _preset(
+    name: str,
+    *,
+    plant: dict[str, Any] | None = None,
+    controller: dict[str, Any] | None = None,
+    trial: dict[str, Any] | None = None,
+) -> ExperimentConfig:
     return ExperimentConfig(
         plant=dataclasses.replace(_PAPER.plant, **(plant or {})),
         controller=dataclasses.replace(_PAPER.controller, **(controller or {})),

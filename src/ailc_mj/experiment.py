@@ -109,7 +109,9 @@ def build(config: ExperimentConfig) -> Experiment:
         tolerance=t.tolerance,
         divergence_factor=t.divergence_factor,
     )
-    return Experiment(config=config, plant=plant, problem=problem, law=build_law(config), options=options, true_params=truth)
+    return Experiment(
+        config=config, plant=plant, problem=problem, law=build_law(config), options=options, true_params=truth
+    )
 
 
 __all__ = ["Experiment", "build", "build_law", "build_plant"]

@@ -55,8 +55,7 @@ class IdStatus(enum.Enum):
 _ID_MESSAGES = {
     IdStatus.CONVERGED: "estimate converged",
     IdStatus.MAX_ITERATIONS: (
-        "stopped at the iteration limit before the step became negligible; "
-        "try increasing identification max_iterations"
+        "stopped at the iteration limit before the step became negligible; try increasing identification max_iterations"
     ),
     IdStatus.NO_INFORMATION: (
         "the data carry no information about the parameters (zero input and zero "
@@ -174,9 +173,8 @@ class _Problem:
 
     def residual(self, theta: Array) -> Array:
         model = self.family.discretize(np.exp(theta[:2]), self.dt, method=self.method, order=self.order)
-        return np.concatenate(
-            [model.simulate(t.u, x0) - t.y for t, x0 in zip(self.trials, self._x0s(theta))]
-        )
+        pairs = zip(self.trials, self._x0s(theta), strict=True)
+        return np.concatenate([model.simulate(t.u, x0) - t.y for t, x0 in pairs])
 
     def residual_and_jacobian(self, theta: Array) -> tuple[Array, Array]:
         p = np.exp(theta[:2])
@@ -185,7 +183,7 @@ class _Problem:
         res = np.empty(self.n_obs)
         jac = np.zeros((self.n_obs, ntheta))
         row = 0
-        for j, (t, x0) in enumerate(zip(self.trials, self._x0s(theta))):
+        for j, (t, x0) in enumerate(zip(self.trials, self._x0s(theta), strict=True)):
             n = t.y.shape[0]
             yhat = sens.model.simulate(t.u, x0)
             res[row : row + n] = yhat - t.y
@@ -207,9 +205,7 @@ class _Problem:
             r = t.y - yhat
             if self.estimate_x0:
                 n = t.y.shape[0]
-                basis = np.stack(
-                    [model.free_response([1.0, 0.0], n), model.free_response([0.0, 1.0], n)], axis=1
-                )
+                basis = np.stack([model.free_response([1.0, 0.0], n), model.free_response([0.0, 1.0], n)], axis=1)
                 x0, *_ = np.linalg.lstsq(basis, r, rcond=None)
                 r = r - basis @ x0
                 x0s.append(x0)
@@ -291,13 +287,18 @@ def identify(
     sigma2 = options.noise_std**2 if options.noise_std else None
 
     informative = any(
-        np.any(t.u != 0.0) or np.any(t.y != 0.0) or (t.x0 is not None and np.any(t.x0 != 0.0))
-        for t in trials
+        np.any(t.u != 0.0) or np.any(t.y != 0.0) or (t.x0 is not None and np.any(t.x0 != 0.0)) for t in trials
     )
     if not informative:
         return Identification(
-            params=initial.copy(), std_errors=np.full(2, np.nan), x0=None, cost=0.0,
-            rms_residual=0.0, iterations=0, starts=0, status=IdStatus.NO_INFORMATION,
+            params=initial.copy(),
+            std_errors=np.full(2, np.nan),
+            x0=None,
+            cost=0.0,
+            rms_residual=0.0,
+            iterations=0,
+            starts=0,
+            status=IdStatus.NO_INFORMATION,
         )
 
     prob = _Problem(trials, family, dt, method, order, options.estimate_x0)

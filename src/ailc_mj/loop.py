@@ -289,7 +289,7 @@ def run_ailc(
         if not diverging:
             if options.adaptive:
                 trial = TrialData(u, meas.y, problem.x0 if options.x0_known else None)
-                data = data + [trial] if options.identify_from == "all" else [trial]
+                data = [*data, trial] if options.identify_from == "all" else [trial]
                 ident = identify(
                     data,
                     family=problem.family,
@@ -315,12 +315,24 @@ def run_ailc(
         t2 = time.perf_counter()
 
         rec = TrialRecord(
-            k=k, u=u, y=meas.y, e=e, position=meas.position, velocity=meas.velocity,
-            next_input=next_u, rms_error=rms, max_error=float(np.max(np.abs(e))),
-            input_peak=float(np.max(np.abs(u))), saturated=meas.saturated,
-            estimate=estimate.copy(), std_errors=np.asarray(std, dtype=float).copy(),
-            id_status=id_status, id_iterations=id_iters, certificate=cert,
-            trial_seconds=t1 - t0, controller_seconds=t2 - t1,
+            k=k,
+            u=u,
+            y=meas.y,
+            e=e,
+            position=meas.position,
+            velocity=meas.velocity,
+            next_input=next_u,
+            rms_error=rms,
+            max_error=float(np.max(np.abs(e))),
+            input_peak=float(np.max(np.abs(u))),
+            saturated=meas.saturated,
+            estimate=estimate.copy(),
+            std_errors=np.asarray(std, dtype=float).copy(),
+            id_status=id_status,
+            id_iterations=id_iters,
+            certificate=cert,
+            trial_seconds=t1 - t0,
+            controller_seconds=t2 - t1,
         )
         records.append(rec)
         for obs in observers:
@@ -334,7 +346,10 @@ def run_ailc(
                 "AILC mode, or a better initial estimate"
             )
         elif status is None and rms < options.tolerance:
-            status, message = Status.CONVERGED, f"trial {k}: error RMS {rms:.3g} m is below the tolerance {options.tolerance:g} m"
+            status, message = (
+                Status.CONVERGED,
+                f"trial {k}: error RMS {rms:.3g} m is below the tolerance {options.tolerance:g} m",
+            )
         if status is not None:
             break
         u = next_u  # type: ignore[assignment]
@@ -344,7 +359,9 @@ def run_ailc(
     if not records:
         raise PlantError(message)
     best_k = int(np.argmin([r.rms_error if math.isfinite(r.rms_error) else math.inf for r in records]))
-    sol = Solution(info=info, records=records, status=status, message=message, best_k=best_k, best_input=records[best_k].u)
+    sol = Solution(
+        info=info, records=records, status=status, message=message, best_k=best_k, best_input=records[best_k].u
+    )
     for obs in observers:
         _call(obs, "on_finish", sol)
     return sol

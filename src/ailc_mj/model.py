@@ -206,9 +206,7 @@ class Sensitivity:
         """
         m = self.model
         a, mats, da, dmats = _faddeev(m.phi, self.dphi)
-        db = np.einsum("j,pkjl,l->pk", m.c, dmats, m.theta) + np.einsum(
-            "j,kjl,pl->pk", m.c, mats, self.dtheta
-        )
+        db = np.einsum("j,pkjl,l->pk", m.c, dmats, m.theta) + np.einsum("j,kjl,pl->pk", m.c, mats, self.dtheta)
         out = np.empty((self.dphi.shape[0], u.shape[0]))
         for p in range(self.dphi.shape[0]):
             rhs = _fir(db[p], u) - _fir(da[p], y)

@@ -100,17 +100,17 @@ class MujocoPlant:
         self._model = model
         self._joint = self._find(mujoco.mjtObj.mjOBJ_JOINT, joint, "joint", "plant.joint")
         if model.jnt_type[self._joint] != mujoco.mjtJoint.mjJNT_SLIDE:
-            raise PlantConfigError(f"joint {joint!r} in {path.name} is not a slide joint; the plant needs type=\"slide\"")
+            raise PlantConfigError(f'joint {joint!r} in {path.name} is not a slide joint; the plant needs type="slide"')
         self._actuator = self._find(mujoco.mjtObj.mjOBJ_ACTUATOR, actuator, "actuator", "plant.actuator")
         if (
             model.actuator_trntype[self._actuator] != mujoco.mjtTrn.mjTRN_JOINT
             or model.actuator_trnid[self._actuator, 0] != self._joint
         ):
-            raise PlantConfigError(f"actuator {actuator!r} does not drive joint {joint!r}; set joint=\"{joint}\" on it")
+            raise PlantConfigError(f'actuator {actuator!r} does not drive joint {joint!r}; set joint="{joint}" on it')
         if model.actuator_gear[self._actuator, 0] != 1.0:
             raise PlantConfigError(
                 f"actuator {actuator!r} has gear {model.actuator_gear[self._actuator, 0]:g}; the input is the "
-                "joint force in N, so set gear=\"1\""
+                'joint force in N, so set gear="1"'
             )
         self._sensor = self._find(mujoco.mjtObj.mjOBJ_SENSOR, sensor, "sensor", "plant.sensor")
         if (
@@ -141,7 +141,7 @@ class MujocoPlant:
         if integrator != "file":
             if integrator not in INTEGRATORS:
                 raise PlantConfigError(
-                    f"plant.integrator must be one of {sorted(INTEGRATORS) + ['file']}, got {integrator!r}"
+                    f"plant.integrator must be one of {[*sorted(INTEGRATORS), 'file']}, got {integrator!r}"
                 )
             model.opt.integrator = INTEGRATORS[integrator]
 
@@ -155,7 +155,9 @@ class MujocoPlant:
             mujoco.mj_setConst(model, mujoco.MjData(model))
         if zeta is not None or omega_n is not None:
             z0, w0 = self.true_params
-            k, c = physical_from_params(self.mass, zeta if zeta is not None else z0, omega_n if omega_n is not None else w0)
+            k, c = physical_from_params(
+                self.mass, zeta if zeta is not None else z0, omega_n if omega_n is not None else w0
+            )
             model.jnt_stiffness[self._joint] = k
             model.dof_damping[self._vadr] = c
         k, c = self.stiffness, self.damping

@@ -129,9 +129,13 @@ class RunWriter:
         write_json(self.out / SUMMARY, {**self.header, "status": "running", "message": "", "iterations": self.rows})
 
     def on_finish(self, sol: Solution) -> None:
-        stacks = {name.upper() if name in "uye" else name: sol.stack(name) for name in ("u", "y", "e", "position", "velocity")}
+        stacks = {
+            name.upper() if name in "uye" else name: sol.stack(name) for name in ("u", "y", "e", "position", "velocity")
+        }
         p = sol.info.problem
-        write_npz(self.out / "trials.npz", t=output_times(p.dt, p.samples), R=p.reference, best_input=sol.best_input, **stacks)
+        write_npz(
+            self.out / "trials.npz", t=output_times(p.dt, p.samples), R=p.reference, best_input=sol.best_input, **stacks
+        )
         write_json(
             self.out / SUMMARY,
             {
@@ -161,7 +165,10 @@ def load_trials(path: Path) -> dict[str, np.ndarray]:
     if not files:
         raise OutputDirError(f"{str(path)!r} holds no finished trial")
     per = [dict(np.load(f)) for f in files]
-    out = {name.upper() if name in "uye" else name: np.stack([d[name] for d in per]) for name in ("u", "y", "e", "position", "velocity")}
+    out = {
+        name.upper() if name in "uye" else name: np.stack([d[name] for d in per])
+        for name in ("u", "y", "e", "position", "velocity")
+    }
     with np.load(path / "reference.npz") as z:
         out["t"], out["R"] = z["t"], z["r"]
     return out
