@@ -32,15 +32,14 @@ class Experiment:
         observers: Sequence[Observer] = (),
         *,
         history: Sequence[TrialRecord] = (),
-        rng: np.random.Generator | None = None,
     ) -> Solution:
-        """Run the experiment; the noise generator is seeded from ``trial.seed``."""
+        """Run the experiment (continuing after ``history``); noise is seeded by ``trial.seed``."""
         return run_ailc(
             self.problem,
             self.law,
             self.plant,
             options=self.options,
-            rng=rng if rng is not None else np.random.default_rng(self.config.trial.seed),
+            seed=self.config.trial.seed,
             true_params=self.true_params,
             observers=observers,
             history=history,

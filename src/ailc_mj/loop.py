@@ -213,13 +213,18 @@ class Observer(Protocol):
 _NAN2 = np.full(2, np.nan)
 
 
+def trial_rng(seed: int, k: int) -> np.random.Generator:
+    """The random generator of trial ``k`` of a run seeded with ``seed``."""
+    return np.random.default_rng([seed, k])
+
+
 def run_ailc(
     problem: Problem,
     law: LearningLaw,
     plant: Plant,
     *,
     options: LoopOptions = LoopOptions(),
-    rng: np.random.Generator,
+    seed: int = 0,
     true_params: Array | None = None,
     initial_input: Array | None = None,
     observers: Sequence[Observer] = (),
@@ -232,7 +237,8 @@ def run_ailc(
       law: the learning law (e.g. :class:`ailc_mj.laws.InverseLaw`).
       plant: the real plant (anything implementing :class:`ailc_mj.plant.Plant`).
       options: iterations, mode, identification, stopping rules.
-      rng: the generator for the plant's sensor noise (pass a seeded one).
+      seed: seeds the plant's randomness (sensor noise). Trial ``k`` draws from its own
+        generator ``trial_rng(seed, k)``, so a resumed run reproduces an uninterrupted one.
       true_params: the plant's true ``(zeta, omega_n)`` for the certificate, if known.
       initial_input: ``U_0`` (N,); zeros by default.
       observers: receive :meth:`Observer.on_start`, ``on_trial`` and ``on_finish``.
@@ -273,7 +279,7 @@ def run_ailc(
     for k in range(len(records), options.iterations + 1):
         t0 = time.perf_counter()
         try:
-            meas = plant.run_trial(u, x0=problem.x0, rng=rng)
+            meas = plant.run_trial(u, x0=problem.x0, rng=trial_rng(seed, k))
         except PlantError as exc:
             status, message = Status.PLANT_FAILED, f"trial {k}: {exc}"
             break
