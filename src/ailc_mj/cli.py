@@ -33,8 +33,8 @@ class TablePrinter:
 
     COLUMNS = ("k", "rms_err[m]", "max_err[m]", "zeta_hat", "omega_n_hat", "u_peak[N]", "rho", "sigma_max")
 
-    def __init__(self, stream: TextIO = sys.stdout) -> None:
-        self.stream = stream
+    def __init__(self, stream: TextIO | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stdout
 
     def on_start(self, info: RunInfo) -> None:
         truth = info.true_params

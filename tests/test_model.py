@@ -1,0 +1,132 @@
+"""The nominal model: closed forms, scipy's cont2discrete, plain loops, finite differences."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import cont2discrete
+
+from ailc_mj.model import SpringMassDamper, params_from_physical, physical_from_params
+
+PARAMS = [(0.1, 0.2), (5.0, 5.0), (0.01, 10.0), (2.0, 0.05), (1.0, 1.0)]
+
+
+def _loop_simulate(phi, theta, c, u, x0):
+    """Independent reference: the state recursion x(i+1) = Phi x(i) + Theta u(i), y = C x(i+1)."""
+    x = np.array(x0, dtype=float)
+    out = []
+    for ui in u:
+        x = phi @ x + theta * ui
+        out.append(c @ x)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("params", PARAMS)
+@pytest.mark.parametrize("dt", [0.01, 0.001])
+def test_zoh_matches_cont2discrete(params, dt):
+    fam = SpringMassDamper(mass=2.0)
+    a, b, c = fam.continuous(params)
+    phi, theta, *_ = cont2discrete((a, b[:, None], c[None], np.zeros((1, 1))), dt, method="zoh")
+    d = fam.discretize(params, dt)
+    # both are a 3x3 matrix exponential: agreement to a few ulps of the entries
+    np.testing.assert_allclose(d.phi, phi, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(d.theta, theta[:, 0], rtol=1e-12, atol=1e-18)
+
+
+def test_taylor_order2_is_the_correct_series():
+    zeta, wn, dt = 0.1, 0.2, 0.01
+    d = SpringMassDamper(1.0).discretize((zeta, wn), dt, method="taylor", order=2)
+    a = np.array([[0, 1], [-(wn**2), -2 * zeta * wn]])
+    b = np.array([0.0, 1.0])
+    np.testing.assert_allclose(d.phi, np.eye(2) + a * dt + a @ a * dt**2 / 2, rtol=0, atol=1e-16)
+    # Theta = dt B + dt^2 A B / 2: Theta[0] = dt^2/2 (the paper prints dt^2), Theta[1] = dt - zeta wn dt^2
+    np.testing.assert_allclose(d.theta, [dt**2 / 2, dt - zeta * wn * dt**2], rtol=1e-14)
+    np.testing.assert_allclose(d.theta, dt * b + dt**2 * a @ b / 2, rtol=1e-14)
+
+
+def test_taylor_converges_to_zoh_with_order():
+    fam = SpringMassDamper(1.0)
+    p, dt = (5.0, 5.0), 0.01  # a stiff estimate: |A dt| = 0.5, so the orders are distinguishable
+    exact = fam.discretize(p, dt)
+    errs = [np.abs(fam.discretize(p, dt, method="taylor", order=order).phi - exact.phi).max() for order in range(1, 9)]
+    assert all(e2 < e1 for e1, e2 in itertools.pairwise(errs))
+    # the truncation error of order l is about |A dt|^(l+1) / (l+1)!
+    norm = np.linalg.norm(fam.continuous(p)[0] * dt, 2)
+    for order, err in enumerate(errs, start=1):
+        assert err <= 2 * norm ** (order + 1) / math.factorial(order + 1)
+
+
+@pytest.mark.parametrize("method", ["zoh", "taylor"])
+def test_simulate_free_response_and_markov_match_plain_loops(method):
+    fam = SpringMassDamper(1.5)
+    d = fam.discretize((0.3, 1.7), 0.01, method=method, order=3)
+    rng = np.random.default_rng(1)
+    u = rng.standard_normal(300)
+    x0 = np.array([0.2, -0.4])
+    ref = _loop_simulate(d.phi, d.theta, d.c, u, x0)
+    np.testing.assert_allclose(d.simulate(u, x0), ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+    free = _loop_simulate(d.phi, d.theta, d.c, np.zeros(300), x0)
+    np.testing.assert_allclose(d.free_response(x0, 300), free, rtol=1e-10, atol=1e-13)
+    h = [d.c @ np.linalg.matrix_power(d.phi, j - 1) @ d.theta for j in range(1, 51)]
+    np.testing.assert_allclose(d.markov(50), h, rtol=1e-10)
+    assert d.first_markov == pytest.approx(h[0], rel=1e-15)
+
+
+@pytest.mark.parametrize("method,order", [("zoh", 2), ("taylor", 2), ("taylor", 4)])
+def test_sensitivities_match_finite_differences(method, order):
+    fam = SpringMassDamper(1.0)
+    p = np.array([0.1, 0.2])
+    dt = 0.01
+    rng = np.random.default_rng(2)
+    u = rng.standard_normal(400)
+    x0 = np.array([0.1, 0.3])
+    s = fam.discretize_with_sensitivity(p, dt, method=method, order=order)
+    y = s.model.simulate(u, x0)
+    gamma = s.output(u, y, x0)
+    for i in range(2):
+        # Matrix sensitivities, central differences: truncation O(h^2) ~ 1e-8 relative at
+        # h = 1e-4 relative step; rounding ~ eps / h.
+        h = 1e-4 * p[i]
+        dp = np.zeros(2)
+        dp[i] = h
+        plus = fam.discretize(p + dp, dt, method=method, order=order)
+        minus = fam.discretize(p - dp, dt, method=method, order=order)
+        # atol: entries of Phi are ~1, so rounding alone gives eps / (2h) ~ 1e-11 absolute.
+        np.testing.assert_allclose(s.dphi[i], (plus.phi - minus.phi) / (2 * h), rtol=1e-6, atol=1e-10)
+        np.testing.assert_allclose(s.dtheta[i], (plus.theta - minus.theta) / (2 * h), rtol=1e-6, atol=1e-12)
+        # Output sensitivities: the plain state loop as the reference simulator (independent
+        # of the filter form); poles near z = 1 amplify rounding, measured ~1e-8 at this step.
+        fd = (
+            _loop_simulate(plus.phi, plus.theta, plus.c, u, x0) - _loop_simulate(minus.phi, minus.theta, minus.c, u, x0)
+        ) / (2 * h)
+        np.testing.assert_allclose(gamma[i], fd, rtol=0, atol=1e-6 * np.abs(fd).max())
+
+
+def test_physical_round_trip():
+    k, c = physical_from_params(1.0, 0.1, 0.2)
+    assert (k, c) == pytest.approx((0.04, 0.04), rel=1e-15)
+    assert params_from_physical(3.0, *physical_from_params(3.0, 0.7, 2.5)) == pytest.approx((0.7, 2.5), rel=1e-14)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"params": (0.1,)}, r"shape \(2,\)"),
+        ({"params": (0.1, -0.2)}, "finite and positive"),
+        ({"dt": 0.0}, "dt must be a positive"),
+        ({"method": "bilinear"}, "discretization must be one of"),
+        ({"method": "taylor", "order": 0}, "taylor_order"),
+    ],
+)
+def test_bad_arguments(kwargs, match):
+    args = {"params": (0.1, 0.2), "dt": 0.01, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        SpringMassDamper(1.0).discretize(args.pop("params"), args.pop("dt"), **args)
+
+
+def test_bad_mass():
+    with pytest.raises(ValueError, match="mass must be a positive"):
+        SpringMassDamper(0.0)
