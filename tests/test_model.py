@@ -130,3 +130,18 @@ def test_bad_arguments(kwargs, match):
 def test_bad_mass():
     with pytest.raises(ValueError, match="mass must be a positive"):
         SpringMassDamper(0.0)
+
+
+def test_small_expm_matches_scipy():
+    """The Taylor scaling-and-squaring expm against scipy's Pade expm, over the norms met here."""
+    import scipy.linalg
+
+    from ailc_mj.model import _expm_small
+
+    rng = np.random.default_rng(4)
+    for scale in (1e-6, 1e-3, 0.1, 1.0, 8.0):
+        for size in (3, 6):
+            x = scale * rng.standard_normal((size, size))
+            e = scipy.linalg.expm(x)
+            # relative to the largest entry; squaring s times loses ~s ulps
+            np.testing.assert_allclose(_expm_small(x), e, rtol=0, atol=1e-13 * np.abs(e).max())

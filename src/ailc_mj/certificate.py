@@ -11,17 +11,18 @@ For the input-domain iteration matrix ``M = Q (I - L G)`` (:mod:`ailc_mj.laws`):
 
 ``G`` is the true plant's lifted model: the experimenter knows it, the controller does not.
 sigma_max is the square root of the largest eigenvalue of ``M^T M``, found by Lanczos
-(ARPACK) on O(N) matrix-vector products, so no N x N matrix is formed; below
+(:func:`lanczos_largest`) on O(N) matrix-vector products, so no N x N matrix is formed; below
 ``dense_limit`` samples it is computed from the dense M instead.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse.linalg
+import scipy.linalg
 
 from . import lifted
 from .laws import LawUpdate
@@ -63,6 +64,40 @@ def iteration_matrix(update: LawUpdate, true: DiscreteModel, n: int) -> Array:
     return np.stack([iteration_matvec(update, true, eye[:, j]) for j in range(n)], axis=1)
 
 
+def lanczos_largest(op: Callable[[Array], Array], v0: Array, *, rtol: float = 1e-6, max_steps: int = 60) -> float:
+    """Largest eigenvalue of the symmetric positive semi-definite operator ``op`` (Lanczos).
+
+    Plain Lanczos with full reorthogonalization from ``v0``; it stops when the Ritz pair's
+    residual bound ``beta_j |s_j|`` is below ``rtol`` times the Ritz value (the standard
+    a-posteriori bound, Parlett ch. 13), or after ``max_steps`` operator applications. Each
+    step costs one ``op`` and O(j N) for the reorthogonalization. Returns inf when ``op``
+    produces non-finite values.
+    """
+    n = v0.shape[0]
+    basis = np.empty((min(max_steps, n), n))
+    alpha: list[float] = []
+    beta: list[float] = []
+    v = v0 / np.linalg.norm(v0)
+    theta = 0.0
+    for j in range(basis.shape[0]):
+        basis[j] = v
+        w = op(v)
+        if not np.all(np.isfinite(w)):
+            return math.inf
+        a = float(w @ v)
+        w = w - a * v - (beta[-1] * basis[j - 1] if j else 0.0)
+        w -= basis[: j + 1].T @ (basis[: j + 1] @ w)  # full reorthogonalization
+        b = float(np.linalg.norm(w))
+        alpha.append(a)
+        vals, vecs = scipy.linalg.eigh_tridiagonal(np.array(alpha), np.array(beta))
+        theta = float(vals[-1])
+        if b == 0.0 or b * abs(vecs[-1, -1]) <= rtol * abs(theta):
+            break
+        beta.append(b)
+        v = w / b
+    return theta
+
+
 def certify(
     update: LawUpdate,
     true: DiscreteModel,
@@ -90,20 +125,10 @@ def certify(
             if rho is None:
                 rho = float(np.max(np.abs(np.linalg.eigvals(m))))
             return Certificate(float(rho), sigma)
-        op = scipy.sparse.linalg.LinearOperator(
-            (n, n),
-            matvec=lambda v: iteration_rmatvec(update, true, iteration_matvec(update, true, v)),
-            dtype=np.float64,
-        )
         # A fixed start vector: results are reproducible, and no global random state is used.
         v0 = np.random.default_rng(0).standard_normal(n)
-        try:
-            top = scipy.sparse.linalg.eigsh(
-                op, k=1, which="LA", v0=v0, tol=rtol, ncv=min(n, 24), return_eigenvectors=False
-            )
-            sigma = math.sqrt(max(float(top[0]), 0.0))
-        except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
-            sigma = math.nan
-    if not math.isfinite(sigma):
-        sigma = math.inf if math.isnan(sigma) is False else sigma
+        top = lanczos_largest(
+            lambda v: iteration_rmatvec(update, true, iteration_matvec(update, true, v)), v0, rtol=rtol
+        )
+        sigma = math.sqrt(max(top, 0.0)) if math.isfinite(top) else math.inf
     return Certificate(float(rho) if rho is not None else math.nan, sigma)

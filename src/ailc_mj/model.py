@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
@@ -64,10 +63,32 @@ def _as_params(params: ArrayLike) -> Array:
     return p
 
 
+def _expm_small(x: Array) -> Array:
+    """Matrix exponential of a small matrix by scaling and squaring a Taylor series.
+
+    ``exp(x) = exp(x / 2^s)^(2^s)`` with ``|x / 2^s|_1 <= 1/8``, where the degree-12 Taylor
+    polynomial is accurate to ``(1/8)^13 / 13! < 1e-20`` relative. For the 3 x 3 and 6 x 6
+    matrices here this is as accurate as ``scipy.linalg.expm`` (tested against it) and, unlike
+    it, does not go through LAPACK: on a loaded machine threaded BLAS made scipy's 3 x 3
+    expm take ~0.4 ms instead of 15 us, which dominated the identification.
+    """
+    norm = float(np.max(np.sum(np.abs(x), axis=0)))
+    s = max(0, math.ceil(math.log2(norm * 8.0))) if norm > 0.125 else 0
+    y = x / (2.0**s)
+    out = np.eye(x.shape[0])
+    term = np.eye(x.shape[0])
+    for j in range(1, 13):
+        term = term @ y / j
+        out = out + term
+    for _ in range(s):
+        out = out @ out
+    return out
+
+
 def _series(x: Array, method: Discretization, order: int) -> Array:
     """f(x) for the chosen discretization: expm, or the Taylor polynomial of degree ``order``."""
     if method == "zoh":
-        return scipy.linalg.expm(x)
+        return _expm_small(x)
     out = np.eye(x.shape[0])
     term = np.eye(x.shape[0])
     for j in range(1, order + 1):

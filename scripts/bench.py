@@ -1,0 +1,152 @@
+"""Benchmark of the AILC engine (issue 2): trial, controller, update, dense solve, memory.
+
+For each N in 1e3, 1e4, 1e5, 1e6 it runs, in a fresh subprocess (so peak memory is that
+size's own), an AILC run on the MuJoCo plant on the fine grid (dt = 1 ms, T = N dt; the
+paper's reference; Phat0 = [5, 5]; lambda = 0.9; 4 learning updates) and reports medians over
+the informative iterations (k >= 1):
+
+- ``trial_s``: one MuJoCo trial (``mujoco.rollout``, RK4, N steps);
+- ``controller_s``: the controller's own work per iteration: identification, law update
+  and convergence certificate (what ``TrialRecord.controller_seconds`` measures);
+- ``update_s``: the learning update alone, ``U + (1 - lam) Ghat^-1 e`` (O(N));
+- ``dense_s``: the same solve done as the paper's Appendix A with a dense lifted G (form
+  G, forward substitution), only where it fits (N <= 1e4; G is 800 MB at 1e4);
+- ``peak_mib``: peak resident memory of the subprocess (ru_maxrss), dense solve excluded
+  (it runs in its own subprocess).
+
+The ratios the issue asks for are printed from this one run:
+controller/trial at 1e4 (<= 0.25), dense/update at 1e4 (>= 1000), and the iteration time
+(trial + controller) ratio t(1e6)/t(1e5) (<= 12, linear time). Timings on a shared machine
+are noisy: the ratios come from one run, the times are medians.
+
+    python scripts/bench.py            # table
+    python scripts/bench.py --json     # one JSON object
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+SIZES = (1_000, 10_000, 100_000, 1_000_000)
+DT = 0.001
+
+
+def _config(n: int):
+    from ailc_mj.config import preset_config, with_overrides
+
+    return with_overrides(
+        preset_config("paper-case1-fine"),
+        {"trial.duration": n * DT, "trial.iterations": 4, "controller.lam": 0.9, "trial.tolerance": 0.0},
+    )
+
+
+def measure_one(n: int) -> dict[str, float]:
+    """Run in a subprocess: trial and controller times, update time, peak memory."""
+    import numpy as np
+
+    from ailc_mj.experiment import build
+
+    exp = build(_config(n))
+    sol = exp.run()
+    informative = [r for r in sol.records if r.k >= 1]
+    trial_s = statistics.median(r.trial_seconds for r in informative)
+    controller_s = statistics.median(r.controller_seconds for r in informative)
+    last = sol.records[-1]
+    update = exp.law.prepare(exp.problem.model(last.estimate))
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        update(last.u, last.e)
+        times.append(time.perf_counter() - t0)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    assert np.all(np.isfinite(sol.rms))
+    return {
+        "n": n,
+        "trial_s": trial_s,
+        "controller_s": controller_s,
+        "update_s": statistics.median(times),
+        "peak_mib": peak,
+        "final_rms_m": float(sol.rms[-1]),
+    }
+
+
+def measure_dense(n: int) -> dict[str, float]:
+    """Run in a subprocess: Appendix A with a dense G (form it, forward-substitute)."""
+    import numpy as np
+
+    from ailc_mj import lifted
+    from ailc_mj.model import SpringMassDamper
+    from ailc_mj.reference import reference
+
+    model = SpringMassDamper(1.0).discretize((5.0, 5.0), DT)
+    z = reference("paper", DT, n)
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        x = lifted.solve_dense(model, z)
+        times.append(time.perf_counter() - t0)
+    assert np.all(np.isfinite(x))
+    return {"n": n, "dense_s": statistics.median(times)}
+
+
+def _subprocess(kind: str, n: int) -> dict[str, float]:
+    out = subprocess.run(
+        [sys.executable, __file__, f"--{kind}", str(n)], capture_output=True, text=True, check=True
+    ).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--dense", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--sizes", type=int, nargs="*", default=list(SIZES))
+    args = ap.parse_args()
+    if args.one:
+        print(json.dumps(measure_one(args.one)))
+        return
+    if args.dense:
+        print(json.dumps(measure_dense(args.dense)))
+        return
+
+    rows = []
+    for n in args.sizes:
+        row = _subprocess("one", n)
+        row["dense_s"] = _subprocess("dense", n)["dense_s"] if n <= 10_000 else None
+        row["iteration_s"] = row["trial_s"] + row["controller_s"]
+        rows.append(row)
+        if not args.json:
+            print(f"measured N = {n}", file=sys.stderr, flush=True)
+    by_n = {r["n"]: r for r in rows}
+    ratios = {}
+    if 10_000 in by_n:
+        r = by_n[10_000]
+        ratios["controller_over_trial_1e4"] = r["controller_s"] / r["trial_s"]
+        ratios["dense_over_update_1e4"] = r["dense_s"] / r["update_s"]
+    if 100_000 in by_n and 1_000_000 in by_n:
+        ratios["iteration_1e6_over_1e5"] = by_n[1_000_000]["iteration_s"] / by_n[100_000]["iteration_s"]
+        ratios["peak_mib_1e6"] = by_n[1_000_000]["peak_mib"]
+    if args.json:
+        print(json.dumps({"dt": DT, "rows": rows, "ratios": ratios}, indent=2))
+        return
+    head = ("N", "trial [s]", "controller [s]", "update [s]", "dense A [s]", "iteration [s]", "peak [MiB]")
+    print("  ".join(f"{h:>14}" for h in head))
+    for r in rows:
+        dense = f"{r['dense_s']:>14.4g}" if r["dense_s"] is not None else f"{'-':>14}"
+        print(
+            f"{r['n']:>14d}  {r['trial_s']:>14.4g}  {r['controller_s']:>14.4g}  {r['update_s']:>14.4g}  "
+            f"{dense}  {r['iteration_s']:>14.4g}  {r['peak_mib']:>14.1f}"
+        )
+    for k, v in ratios.items():
+        print(f"{k}: {v:.4g}")
+
+
+if __name__ == "__main__":
+    main()
