@@ -80,6 +80,9 @@ def test_uninformative_trial_keeps_estimate():
     assert res.status is IdStatus.NO_INFORMATION
     np.testing.assert_array_equal(res.params, [5.0, 5.0])
     assert "no information" in res.status.message
+    noisy = np.random.default_rng(0).normal(0.0, 1e-3, 100)  # noise only: still nothing to learn
+    res = identify([TrialData(z, noisy, np.zeros(2))], family=FAM, dt=0.01, initial=[5.0, 5.0], options=OPTS)
+    assert res.status is IdStatus.NO_INFORMATION
 
 
 def test_estimate_stays_inside_bounds():

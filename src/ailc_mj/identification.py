@@ -289,8 +289,14 @@ def identify(
     nx = 2 * ntr if options.estimate_x0 else 0
     sigma2 = options.noise_std**2 if options.noise_std else None
 
+    # Zero input and a zero *known* initial state give a zero model output for every P:
+    # whatever was measured (noise) says nothing about P. With x0 unknown, a free response
+    # in the data is information.
     informative = any(
-        np.any(t.u != 0.0) or np.any(t.y != 0.0) or (t.x0 is not None and np.any(t.x0 != 0.0)) for t in trials
+        np.any(t.u != 0.0)
+        or (not options.estimate_x0 and t.x0 is not None and np.any(t.x0 != 0.0))
+        or (options.estimate_x0 and np.any(t.y != 0.0))
+        for t in trials
     )
     if not informative:
         return Identification(
