@@ -1,4 +1,4 @@
-"""The command line: ``ailc-mj run | presets``.
+"""The command line: ``ailc-mj run | presets | plot | reproduce``.
 
 Errors in the user's input print one line, ``ailc-mj: error: ...``, and exit with code 2.
 """
@@ -84,11 +84,39 @@ def cmd_run(args: argparse.Namespace) -> int:
     exp = build(config)
     prepare_output_dir(out, force=args.force)
     observers: list[Any] = [RunWriter(out, config=config.to_dict())]
+    if not args.no_record:
+        from .recording import Recorder
+
+        geometry = getattr(exp.plant, "geometry", None)
+        observers.append(Recorder(out / "recording.rrd", geometry=geometry() if geometry else None, name=config.name))
     if not args.quiet:
         observers.append(TablePrinter())
     sol = exp.run(observers)
-    print(f"wrote {out}/summary.json and {out}/trials.npz")
+    print(
+        f"wrote {out}/summary.json and {out}/trials.npz"
+        + ("" if args.no_record else f"; recording {out}/recording.rrd")
+    )
     return 0 if sol.status.value != "plant_failed" else 1
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .figures import load_run, run_figures
+
+    run = Path(args.dir)
+    out = Path(args.out) if args.out else run / "figures"
+    paths = run_figures(load_run(run), out)
+    print(f"wrote {len(paths)} figures to {out}")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    import os
+
+    from .reproduce import reproduce
+
+    ci = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+    reproduce(Path(args.out), record=not args.no_record, force=args.force, brief=ci or args.quiet)
+    return 0
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -114,7 +142,18 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="output directory (default runs/NAME)")
     run.add_argument("--force", action="store_true", help="write into a non-empty directory that is not a run")
     run.add_argument("--quiet", action="store_true", help="do not print the per-trial table")
+    run.add_argument("--no-record", action="store_true", help="do not write the rerun recording DIR/recording.rrd")
     run.set_defaults(func=cmd_run)
+    plot = sub.add_parser("plot", help="redraw the figures of a finished run from its saved data")
+    plot.add_argument("dir", help="a run directory (written by 'ailc-mj run')")
+    plot.add_argument("--out", help="where to write the PNGs (default DIR/figures)")
+    plot.set_defaults(func=cmd_plot)
+    rep = sub.add_parser("reproduce", help="run every paper case; write figures 3-8 and report.md")
+    rep.add_argument("--out", default="reproduction", help="output directory (default ./reproduction)")
+    rep.add_argument("--force", action="store_true", help="write into a non-empty directory")
+    rep.add_argument("--no-record", action="store_true", help="do not write rerun recordings")
+    rep.add_argument("--quiet", action="store_true", help="one progress line per run (the default when CI is set)")
+    rep.set_defaults(func=cmd_reproduce)
     presets = sub.add_parser("presets", help="list the presets")
     presets.set_defaults(func=cmd_presets)
     return parser

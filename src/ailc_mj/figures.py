@@ -1,0 +1,410 @@
+"""Figures of runs, headless (matplotlib's Agg backend), as PNG files.
+
+This is the only module that imports ``matplotlib``. Functions take plain data
+(:class:`RunData`, loaded from a run directory with :func:`load_run` or made from a
+:class:`ailc_mj.loop.Solution` with :func:`from_solution`), never the plant, so
+``ailc-mj plot DIR`` redraws a finished run without running anything.
+
+Conventions (:mod:`ailc_mj.lifted`): ``y`` and ``e`` are drawn at ``t_i = i dt`` (i = 1..N);
+``u(i)`` is drawn as the zero-order hold it is, a step held over ``[i dt, (i+1) dt)``.
+"Trial k" is row k of the run: input ``U_k``, output ``Y_k``, error ``e_k = R - Y_k``.
+
+Decisions a reader should know about:
+
+- The paper's reference starts at ``r'(0)`` of about 6.3 m/s while the plant starts at
+  rest, so the learned input has an impulsive spike in its first samples (hundreds of N)
+  that would flatten the rest of the input plot. Input figures therefore clip the y axis
+  to the range of the input after the first ``_SPIKE_SECONDS`` s (with a margin), state the
+  true peak in the plot, and show the first ``_SPIKE_SECONDS`` s at full scale in an inset.
+  The axis is left alone when the spike is not much larger than the rest.
+- Per-iteration error norms are drawn on a log axis (they span orders of magnitude when a
+  wrong model makes the error grow before it shrinks).
+- Trials of one run are colored by iteration with viridis, as in the rerun recording.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless; must precede pyplot
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .loop import Solution
+from .model import Array
+from .reference import output_times
+from .storage import load_summary, load_trials
+
+_SPIKE_SECONDS = 0.2
+_SPIKE_RATIO = 4.0
+_DPI = 130
+_LINESTYLES = ("-", "--", "-.", ":")
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """One run as plain arrays.
+
+    Attributes:
+      label: legend label (e.g. "AILC, lambda = 0.99").
+      dt: control period, s.
+      reference: ``R`` (N,), m.
+      U, Y, E: inputs (N), outputs and errors (m) as (trials x N) arrays.
+      rows: the per-trial rows of ``summary.json`` (:meth:`ailc_mj.loop.TrialRecord.metrics`).
+      true_params: the plant's ``(zeta, omega_n)``, if known.
+      status: how the run ended.
+    """
+
+    label: str
+    dt: float
+    reference: Array
+    U: Array
+    Y: Array
+    E: Array
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    true_params: tuple[float, float] | None = None
+    status: str = ""
+
+    def __post_init__(self) -> None:
+        n = self.reference.shape[0]
+        for name in ("U", "Y", "E"):
+            a = getattr(self, name)
+            if a.ndim != 2 or a.shape[1] != n:
+                raise ValueError(f"RunData.{name} must have shape (trials, {n}), got {a.shape}")
+        if len(self.rows) not in (0, self.trials):
+            raise ValueError(f"RunData.rows must have {self.trials} rows, got {len(self.rows)}")
+
+    @property
+    def trials(self) -> int:
+        return int(self.Y.shape[0])
+
+    @property
+    def samples(self) -> int:
+        return int(self.reference.shape[0])
+
+    @property
+    def t(self) -> Array:
+        """Output times ``t_i = i dt`` (N,), s."""
+        return output_times(self.dt, self.samples)
+
+    def column(self, name: str) -> Array:
+        """A per-trial quantity from ``rows`` (trials,), NaN where missing."""
+        return np.array([np.nan if r.get(name) is None else float(r[name]) for r in self.rows])
+
+    def trial(self, k: int) -> int:
+        """``k`` if the run has trial ``k``, else its last trial."""
+        return min(k, self.trials - 1)
+
+
+def load_run(path: str | Path, *, label: str | None = None) -> RunData:
+    """A run directory written by :class:`ailc_mj.storage.RunWriter`."""
+    path = Path(path)
+    summary = load_summary(path)
+    arrays = load_trials(path)
+    truth = summary.get("true_params")
+    rows = summary.get("iterations", [])
+    y = arrays["Y"]
+    return RunData(
+        label=label or str(summary.get("config", {}).get("name", path.name)),
+        dt=float(summary["dt"]),
+        reference=arrays["R"],
+        U=arrays["U"],
+        Y=y,
+        E=arrays["E"],
+        rows=rows[: y.shape[0]],
+        true_params=None if truth is None else (float(truth["zeta"]), float(truth["omega_n"])),
+        status=str(summary.get("status", "")),
+    )
+
+
+def from_solution(sol: Solution, *, label: str) -> RunData:
+    """A finished :class:`ailc_mj.loop.Solution`."""
+    truth = sol.info.true_params
+    return RunData(
+        label=label,
+        dt=sol.info.problem.dt,
+        reference=sol.info.problem.reference,
+        U=sol.stack("u"),
+        Y=sol.stack("y"),
+        E=sol.stack("e"),
+        rows=[r.metrics() for r in sol.records],
+        true_params=None if truth is None else (float(truth[0]), float(truth[1])),
+        status=sol.status.value,
+    )
+
+
+# --- helpers -------------------------------------------------------------------------------
+
+
+def _viridis(k: int, last: int) -> Any:
+    return plt.get_cmap("viridis")(0.0 if last <= 0 else k / last)
+
+
+def _run_colors(n: int) -> list[Any]:
+    return [plt.get_cmap("tab10")(i % 10) for i in range(n)]
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=_DPI)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def _k_label(run: RunData, k: int) -> str:
+    kk = run.trial(k)
+    return f"k = {kk}" if kk == k else f"k = {kk} (last trial; stopped: {run.status})"
+
+
+def _clip_inputs(ax: Axes, t_in: Array, inputs: list[Array], dt: float) -> float | None:
+    """Clip the y axis past the initial spike; return the full peak if clipped."""
+    head = max(1, int(round(_SPIKE_SECONDS / dt)))
+    peak = max(float(np.max(np.abs(u))) for u in inputs)
+    tails = [np.abs(u[head:]) for u in inputs if u.shape[0] > head]
+    rest = max((float(np.max(a)) for a in tails if a.size), default=0.0)
+    if rest <= 0 or peak <= _SPIKE_RATIO * rest:
+        return None
+    lim = 1.3 * rest
+    ax.set_ylim(-lim, lim)
+    return peak
+
+
+def _inset_spike(ax: Axes, t_in: Array, inputs: list[Array], styles: list[dict[str, Any]], dt: float) -> None:
+    head = max(2, int(round(_SPIKE_SECONDS / dt)))
+    ins = ax.inset_axes((0.62, 0.58, 0.35, 0.38))
+    for u, st in zip(inputs, styles, strict=True):
+        ins.step(t_in[:head], u[:head], where="post", **st)
+    ins.set_title(f"first {_SPIKE_SECONDS:g} s, full scale", fontsize=7)
+    ins.tick_params(labelsize=6)
+    ins.set_xlabel("t [s]", fontsize=6)
+    ins.set_ylabel("u [N]", fontsize=6)
+    ins.grid(alpha=0.3)
+
+
+# --- figures -------------------------------------------------------------------------------
+
+
+def reference_figure(run: RunData, path: str | Path, *, title: str = "Reference r(t), eq. (23)") -> Path:
+    """Fig. 3: the reference."""
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(run.t, run.reference, color="k", lw=1.4, label="r(t_i), t_i = i dt")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("desired position r [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right")
+    return _save(fig, path)
+
+
+def outputs_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
+    """Outputs ``y_k`` of several runs against the reference (Figs. 4 and 6)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(runs[0].t, runs[0].reference, color="k", lw=2.2, alpha=0.35, label="reference r")
+    for i, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        kk = run.trial(k)
+        ax.plot(run.t, run.Y[kk], color=c, lw=1.2, ls=_LINESTYLES[i % 4], label=f"{run.label}: y, {_k_label(run, k)}")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("position y [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return _save(fig, path)
+
+
+def errors_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
+    """Errors ``e_k = r - y_k`` of several runs (Fig. 7)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for i, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        kk = run.trial(k)
+        rms = float(np.sqrt(np.mean(run.E[kk] ** 2)))
+        ax.plot(
+            run.t,
+            run.E[kk],
+            color=c,
+            lw=1.1,
+            ls=_LINESTYLES[i % 4],
+            label=f"{run.label}: e, {_k_label(run, k)} (RMS {rms:.3g} m)",
+        )
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("tracking error e = r - y [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return _save(fig, path)
+
+
+def inputs_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
+    """Inputs ``u_k`` of several runs, as held steps (Fig. 5); see the module docstring on clipping."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    t_in = runs[0].t - runs[0].dt
+    inputs, styles = [], []
+    for i, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        kk = run.trial(k)
+        st = {"color": c, "lw": 1.1, "ls": _LINESTYLES[i % 4]}
+        ax.step(t_in, run.U[kk], where="post", label=f"{run.label}: u, {_k_label(run, k)}", **st)
+        inputs.append(run.U[kk])
+        styles.append(st)
+    _finish_inputs(ax, t_in, inputs, styles, runs[0].dt, title)
+    return _save(fig, path)
+
+
+def _finish_inputs(
+    ax: Axes, t_in: Array, inputs: list[Array], styles: list[dict[str, Any]], dt: float, title: str
+) -> None:
+    ax.axhline(0.0, color="k", lw=0.6)
+    peak = _clip_inputs(ax, t_in, inputs, dt)
+    if peak is not None:
+        ax.text(
+            0.01,
+            0.02,
+            f"y axis clipped: the first samples reach |u| = {peak:.3g} N (inset) because r'(0) != 0 "
+            "while the plant starts at rest",
+            transform=ax.transAxes,
+            fontsize=7,
+            color="0.25",
+        )
+        _inset_spike(ax, t_in, inputs, styles, dt)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("input force u [N]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+
+
+def parameters_figure(runs: Sequence[RunData], path: str | Path, *, title: str) -> Path:
+    """Estimates ``zeta_hat_k`` and ``omega_n_hat_k`` per iteration against the truth (Fig. 8).
+
+    Row k is the estimate identified from trial k (used to compute ``U_(k+1)``); error
+    bars are one standard error where the identification reports one. A log y axis is
+    used when the estimates span more than a factor 20 (e.g. case 1 starts 25-50 x off).
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    truth = next((r.true_params for r in runs if r.true_params is not None), None)
+    for ax, (name, i, sym, unit) in zip(
+        axes, (("zeta_hat", 0, "zeta", "[-]"), ("omega_n_hat", 1, "omega_n", "[rad/s]")), strict=True
+    ):
+        allv = []
+        for j, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+            est = run.column(name)
+            se = run.column("zeta_se" if i == 0 else "omega_n_se")
+            ks = np.arange(est.shape[0])
+            yerr = np.where(np.isfinite(se), se, 0.0)
+            ax.errorbar(
+                ks + 0.06 * (j - (len(runs) - 1) / 2),
+                est,
+                yerr=yerr,
+                color=c,
+                marker="os^dv"[j % 5],
+                ms=4,
+                lw=1.0,
+                capsize=2,
+                label=run.label,
+            )
+            allv += list(est[np.isfinite(est)])
+        if truth is not None:
+            ax.axhline(truth[i], color="k", ls="--", lw=1.0, label=f"true {sym} = {truth[i]:g}")
+            allv.append(truth[i])
+        pos = [v for v in allv if v > 0]
+        if pos and max(pos) / min(pos) > 20:
+            ax.set_yscale("log")
+        ax.set_xlabel("iteration k (estimate after trial k)")
+        ax.set_ylabel(f"{sym}_hat {unit}")
+        ax.xaxis.get_major_locator().set_params(integer=True)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def rms_figure(runs: Sequence[RunData], path: str | Path, *, title: str = "Error RMS per iteration") -> Path:
+    """Error RMS ``||e_k||_2 / sqrt(N)`` per iteration, log axis, one line per run."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for j, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        rms = np.sqrt(np.mean(run.E**2, axis=1))
+        ax.semilogy(
+            np.arange(run.trials), rms, color=c, marker="os^dv"[j % 5], ms=4, ls=_LINESTYLES[j % 4], label=run.label
+        )
+    ax.set_xlabel("iteration k")
+    ax.set_ylabel("error RMS [m] (log scale)")
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)
+
+
+def trials_figure(run: RunData, signal: str, path: str | Path, *, title: str | None = None) -> Path:
+    """Every trial of one run for ``signal`` "y", "e" or "u", colored by iteration."""
+    if signal not in ("y", "e", "u"):
+        raise ValueError(f"signal must be 'y', 'e' or 'u', got {signal!r}")
+    fig, ax = plt.subplots(figsize=(8, 4))
+    data = {"y": run.Y, "e": run.E, "u": run.U}[signal]
+    last = run.trials - 1
+    if signal == "y":
+        ax.plot(run.t, run.reference, color="k", lw=2.2, alpha=0.35, label="reference r")
+    t = run.t - run.dt if signal == "u" else run.t
+    inputs, styles = [], []
+    for k in range(run.trials):
+        st = {"color": _viridis(k, last), "lw": 1.0}
+        lab = f"trial {k}" if run.trials <= 12 or k in (0, last) else None
+        if signal == "u":
+            ax.step(t, data[k], where="post", label=lab, **st)
+            inputs.append(data[k])
+            styles.append(st)
+        else:
+            ax.plot(t, data[k], label=lab, **st)
+    names = {"y": ("position y [m]", "outputs"), "e": ("tracking error e = r - y [m]", "errors"), "u": ("", "")}
+    head = title or f"{run.label}: {names[signal][1] or 'inputs'} of every trial (dark = early)"
+    if signal == "u":
+        _finish_inputs(ax, t, inputs, styles, run.dt, head)
+    else:
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel(names[signal][0])
+        ax.set_title(head)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best", ncol=2)
+    return _save(fig, path)
+
+
+def run_figures(run: RunData, out: str | Path) -> list[Path]:
+    """The figures of one run (``ailc-mj plot``): reference, every trial, parameters, RMS."""
+    out = Path(out)
+    paths = [
+        reference_figure(run, out / "reference.png"),
+        trials_figure(run, "y", out / "outputs.png"),
+        trials_figure(run, "e", out / "errors.png"),
+        trials_figure(run, "u", out / "inputs.png"),
+        rms_figure([run], out / "rms.png", title=f"{run.label}: error RMS per iteration"),
+    ]
+    if run.rows:
+        paths.append(parameters_figure([run], out / "parameters.png", title=f"{run.label}: estimated parameters"))
+    return paths
+
+
+__all__ = [
+    "RunData",
+    "errors_figure",
+    "from_solution",
+    "inputs_figure",
+    "load_run",
+    "outputs_figure",
+    "parameters_figure",
+    "reference_figure",
+    "rms_figure",
+    "run_figures",
+    "trials_figure",
+]
