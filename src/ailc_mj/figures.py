@@ -171,7 +171,7 @@ def _k_label(run: RunData, k: int) -> str:
 
 def _clip_inputs(ax: Axes, t_in: Array, inputs: list[Array], dt: float) -> float | None:
     """Clip the y axis past the initial spike; return the full peak if clipped."""
-    head = max(1, int(round(_SPIKE_SECONDS / dt)))
+    head = max(1, round(_SPIKE_SECONDS / dt))
     peak = max(float(np.max(np.abs(u))) for u in inputs)
     tails = [np.abs(u[head:]) for u in inputs if u.shape[0] > head]
     rest = max((float(np.max(a)) for a in tails if a.size), default=0.0)
@@ -183,7 +183,7 @@ def _clip_inputs(ax: Axes, t_in: Array, inputs: list[Array], dt: float) -> float
 
 
 def _inset_spike(ax: Axes, t_in: Array, inputs: list[Array], styles: list[dict[str, Any]], dt: float) -> None:
-    head = max(2, int(round(_SPIKE_SECONDS / dt)))
+    head = max(2, round(_SPIKE_SECONDS / dt))
     ins = ax.inset_axes((0.62, 0.58, 0.35, 0.38))
     for u, st in zip(inputs, styles, strict=True):
         ins.step(t_in[:head], u[:head], where="post", **st)

@@ -110,7 +110,7 @@ def iteration_color(k: int, last: int) -> tuple[int, int, int]:
     x = s * (len(_VIRIDIS) - 1)
     i = min(int(x), len(_VIRIDIS) - 2)
     c = _VIRIDIS[i] + (x - i) * (_VIRIDIS[i + 1] - _VIRIDIS[i])
-    return (int(round(c[0])), int(round(c[1])), int(round(c[2])))
+    return (round(float(c[0])), round(float(c[1])), round(float(c[2])))
 
 
 def trial_entity(signal: str, k: int) -> str:

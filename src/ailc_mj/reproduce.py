@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -223,7 +224,8 @@ def _rms(run: figures.RunData, k: int) -> float:
 
 def _ratios(run: figures.RunData) -> list[float]:
     rms = [float(r["rms_error"]) for r in run.rows]
-    return [b / a for a, b in zip(rms[1:], rms[2:], strict=False) if a > 0]
+    # from trial 1 on: U_1 is the first input computed with an identified model
+    return [b / a for a, b in itertools.pairwise(rms[1:]) if a > 0]
 
 
 def _verdict(ok: bool) -> str:
