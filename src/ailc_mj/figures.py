@@ -47,6 +47,7 @@ from .storage import load_summary, load_trials
 _SPIKE_SECONDS = 0.2
 _SPIKE_RATIO = 4.0
 _DPI = 130
+_LEGEND_Y = -0.2  # legends sit under the axes, clear of the x label (axes fraction)
 _LINESTYLES = ("-", "--", "-.", ":")
 
 
@@ -158,7 +159,7 @@ def _save(fig: Figure, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=_DPI)
+    fig.savefig(tmp, dpi=_DPI, bbox_inches="tight")  # keeps legends placed below the axes
     plt.close(fig)
     os.replace(tmp, path)
     return path
@@ -205,7 +206,7 @@ def reference_figure(run: RunData, path: str | Path, *, title: str = "Reference 
     ax.set_ylabel("desired position r [m]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper right")
+    _legend_below(ax)
     return _save(fig, path)
 
 
@@ -220,7 +221,7 @@ def outputs_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: 
     ax.set_ylabel("position y [m]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    _legend_below(ax)
     return _save(fig, path)
 
 
@@ -243,46 +244,97 @@ def errors_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: s
     ax.set_ylabel("tracking error e = r - y [m]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    _legend_below(ax)
     return _save(fig, path)
 
 
 def inputs_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
-    """Inputs ``u_k`` of several runs, as held steps (Fig. 5); see the module docstring on clipping."""
-    fig, ax = plt.subplots(figsize=(8, 4))
-    t_in = runs[0].t - runs[0].dt
-    inputs, styles = [], []
-    for i, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
-        kk = run.trial(k)
-        st = {"color": c, "lw": 1.1, "ls": _LINESTYLES[i % 4]}
-        ax.step(t_in, run.U[kk], where="post", label=f"{run.label}: u, {_k_label(run, k)}", **st)
-        inputs.append(run.U[kk])
-        styles.append(st)
-    _finish_inputs(ax, t_in, inputs, styles, runs[0].dt, title)
+    """Inputs ``u_k`` of several runs, as held steps (Fig. 5); see the module docstring."""
+    series = [(f"{run.label}: u, {_k_label(run, k)}", run.U[run.trial(k)]) for run in runs]
+    styles = [{"color": c, "lw": 1.0, "ls": _LINESTYLES[i % 4]} for i, c in enumerate(_run_colors(len(runs)))]
+    return _inputs_plot(series, styles, runs[0].t - runs[0].dt, runs[0].dt, title, path)
+
+
+def lowpass(u: Array) -> Array:
+    """``u`` through the zero-phase FIR [1/4, 1/2, 1/4]: removes the sample-to-sample
+    alternation (gain 0 at the Nyquist frequency), keeps slow content (gain 1 at 0 Hz).
+    Edges are mirrored (``u[-1] := u[1]``) so an alternating signal stays cancelled there;
+    repeating the edge sample would leave a spike of half the alternation. Display only."""
+    p = np.pad(np.asarray(u, dtype=np.float64), 1, mode="reflect")
+    return 0.25 * p[:-2] + 0.5 * p[1:-1] + 0.25 * p[2:]
+
+
+def _inputs_plot(
+    series: list[tuple[str | None, Array]],
+    styles: list[dict[str, Any]],
+    t_in: Array,
+    dt: float,
+    title: str,
+    path: str | Path,
+) -> Path:
+    """Two panels: the input as applied, and its slow part (Nyquist alternation removed).
+
+    The inverse-model law rings at the Nyquist frequency (the ZOH model's sampling zero
+    near z = -1 makes ``Ghat^-1`` a near-undamped alternating mode), so the applied input
+    can be a +-hundreds-of-N band around a slow part of a few N. Drawn alone, the band
+    hides the slow part, which is what moves the mass; the lower panel shows it.
+    """
+    fig, (top, bot) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True)
+    raw = [u for _, u in series]
+    slow = [lowpass(u) for u in raw]
+    # the largest input first, so the smaller ones stay visible on top of its band
+    peaks = [float(np.max(np.abs(u))) for u in raw]
+    for z, j in enumerate(np.argsort(peaks)[::-1]):
+        (label, u), v, st = series[j], slow[j], styles[j]
+        top.step(t_in, u, where="post", label=label, zorder=2 + z, **st)
+        bot.step(t_in, v, where="post", zorder=2 + z, **st)
+    peak = max(peaks)
+    alt = max(float(np.max(np.abs(u - v))) for u, v in zip(raw, slow, strict=True))
+    note = f"u as applied: peak |u| = {peak:.3g} N"
+    if alt > 0.25 * peak:
+        note += (
+            f"; the solid band is a sample-to-sample alternation of up to {alt:.3g} N\n(Nyquist ringing of the "
+            "inverse model: its sampling zero is near z = -1); the mass filters it out, see below"
+        )
+    top.set_title(f"{title}\n{note}", fontsize=9)
+    top.set_ylabel("u as applied [N]")
+    bot.set_ylabel("slow part of u [N]")
+    bot.set_title("slow part: u filtered by [1/4, 1/2, 1/4] (removes the alternation; display only)", fontsize=9)
+    spike = _clip_inputs(bot, t_in, slow, dt)
+    if spike is not None:
+        bot.text(
+            0.01,
+            0.02,
+            f"y axis clipped: the first samples reach {spike:.3g} N (inset) because r'(0) != 0 while the "
+            "plant starts at rest",
+            transform=bot.transAxes,
+            fontsize=7,
+            color="0.2",
+        )
+        _inset_spike(bot, t_in, slow, styles, dt)
+    for ax in (top, bot):
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.grid(alpha=0.3)
+    bot.set_xlabel("time t [s]")
+    handles, labels = top.get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: [lab for lab, _ in series].index(labels[i]))
+    if handles:
+        bot.legend(
+            [handles[i] for i in order],
+            [labels[i] for i in order],
+            loc="upper center",
+            bbox_to_anchor=(0.5, _LEGEND_Y),
+            ncol=2 if len(handles) <= 6 else 4,
+            fontsize=8,
+        )
     return _save(fig, path)
 
 
-def _finish_inputs(
-    ax: Axes, t_in: Array, inputs: list[Array], styles: list[dict[str, Any]], dt: float, title: str
-) -> None:
-    ax.axhline(0.0, color="k", lw=0.6)
-    peak = _clip_inputs(ax, t_in, inputs, dt)
-    if peak is not None:
-        ax.text(
-            0.01,
-            0.02,
-            f"y axis clipped: the first samples reach |u| = {peak:.3g} N (inset) because r'(0) != 0 "
-            "while the plant starts at rest",
-            transform=ax.transAxes,
-            fontsize=7,
-            color="0.25",
-        )
-        _inset_spike(ax, t_in, inputs, styles, dt)
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("input force u [N]")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+def _legend_below(ax: Axes, source: Axes | None = None, ncol: int = 2) -> None:
+    """The legend under ``ax`` (outside the data), with the entries of ``source``."""
+    handles, labels = (source or ax).get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, _LEGEND_Y), ncol=ncol, fontsize=8)
 
 
 def parameters_figure(runs: Sequence[RunData], path: str | Path, *, title: str) -> Path:
@@ -351,32 +403,24 @@ def trials_figure(run: RunData, signal: str, path: str | Path, *, title: str | N
     """Every trial of one run for ``signal`` "y", "e" or "u", colored by iteration."""
     if signal not in ("y", "e", "u"):
         raise ValueError(f"signal must be 'y', 'e' or 'u', got {signal!r}")
-    fig, ax = plt.subplots(figsize=(8, 4))
     data = {"y": run.Y, "e": run.E, "u": run.U}[signal]
     last = run.trials - 1
+    names = {"y": ("position y [m]", "outputs"), "e": ("tracking error e = r - y [m]", "errors"), "u": ("", "inputs")}
+    head = title or f"{run.label}: {names[signal][1]} of every trial (dark = early)"
+    labels = [f"trial {k}" if run.trials <= 12 or k in (0, last) else None for k in range(run.trials)]
+    styles = [{"color": _viridis(k, last), "lw": 1.0} for k in range(run.trials)]
+    if signal == "u":
+        return _inputs_plot(list(zip(labels, data, strict=True)), styles, run.t - run.dt, run.dt, head, path)
+    fig, ax = plt.subplots(figsize=(8, 4))
     if signal == "y":
         ax.plot(run.t, run.reference, color="k", lw=2.2, alpha=0.35, label="reference r")
-    t = run.t - run.dt if signal == "u" else run.t
-    inputs, styles = [], []
     for k in range(run.trials):
-        st = {"color": _viridis(k, last), "lw": 1.0}
-        lab = f"trial {k}" if run.trials <= 12 or k in (0, last) else None
-        if signal == "u":
-            ax.step(t, data[k], where="post", label=lab, **st)
-            inputs.append(data[k])
-            styles.append(st)
-        else:
-            ax.plot(t, data[k], label=lab, **st)
-    names = {"y": ("position y [m]", "outputs"), "e": ("tracking error e = r - y [m]", "errors"), "u": ("", "")}
-    head = title or f"{run.label}: {names[signal][1] or 'inputs'} of every trial (dark = early)"
-    if signal == "u":
-        _finish_inputs(ax, t, inputs, styles, run.dt, head)
-    else:
-        ax.set_xlabel("time t [s]")
-        ax.set_ylabel(names[signal][0])
-        ax.set_title(head)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best", ncol=2)
+        ax.plot(run.t, data[k], label=labels[k], **styles[k])
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(names[signal][0])
+    ax.set_title(head)
+    ax.grid(alpha=0.3)
+    _legend_below(ax, ncol=4)
     return _save(fig, path)
 
 
