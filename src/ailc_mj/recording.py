@@ -66,6 +66,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import Chunk
 
+from .identification import IdStatus
 from .loop import RunInfo, Solution, TrialRecord
 from .model import Array
 from .reference import output_times
@@ -433,16 +434,18 @@ class Recorder:
 
 def _log_line(rec: TrialRecord) -> str:
     est, se = rec.estimate, rec.std_errors
-    ident = (
-        f"identification {rec.id_status} after {rec.id_iterations} Gauss-Newton steps: "
-        f"zeta_hat = {_pm(est[0], se[0])}, omega_n_hat = {_pm(est[1], se[1])} rad/s"
-        if rec.id_status not in ("fixed", "skipped")
-        else f"identification {rec.id_status}: zeta_hat = {est[0]:.4g}, omega_n_hat = {est[1]:.4g} rad/s"
-    )
+    if rec.id_status in ("fixed", "skipped"):
+        why = "fixed-parameter ILC" if rec.id_status == "fixed" else "the run stopped before identifying"
+        ident = f"identification {rec.id_status} ({why})"
+    else:
+        ident = f"identification {rec.id_status} after {rec.id_iterations} Gauss-Newton steps"
+        if rec.id_status in {s.value for s in IdStatus}:
+            ident += f" ({IdStatus(rec.id_status).message})"
     c = rec.certificate
     return (
         f"trial {rec.k}: RMS error {rec.rms_error:.4g} m, max {rec.max_error:.4g} m, input peak "
-        f"{rec.input_peak:.4g} N; {ident}; rho = {c.spectral_radius:.4g}, sigma_max = {c.sigma_max:.4g}"
+        f"{rec.input_peak:.4g} N; {ident}: zeta_hat = {_pm(est[0], se[0])}, omega_n_hat = {_pm(est[1], se[1])} "
+        f"rad/s; rho = {c.spectral_radius:.4g}, sigma_max = {c.sigma_max:.4g}"
     )
 
 
