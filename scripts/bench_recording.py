@@ -25,11 +25,17 @@ from ailc_mj.experiment import build
 from ailc_mj.recording import Recorder
 
 
-def bench_recording(*, iterations: int = 10, out: Path, preset: str = "paper-case1-fine") -> dict[str, float]:
-    """One recorded run: logging seconds, run seconds, file size (MB) and trials recorded."""
+def bench_recording(
+    *, iterations: int = 10, out: Path, preset: str = "paper-case1-fine", every_trial: bool = True
+) -> dict[str, float]:
+    """One recorded run: logging seconds, run seconds, file size (MB) and trials recorded.
+
+    ``every_trial`` is the Recorder's default (crash-safe: the file is rewritten after every
+    trial); False writes it once at the end, for comparison.
+    """
     exp = build(with_overrides(preset_config(preset), {"trial.iterations": iterations}))
     path = out / "recording.rrd"
-    rec = Recorder(path, geometry=exp.plant.geometry(), name=preset)  # type: ignore[attr-defined]
+    rec = Recorder(path, geometry=exp.plant.geometry(), name=preset, every_trial=every_trial)  # type: ignore[attr-defined]
     t0 = time.perf_counter()
     sol = exp.run([rec])
     total = time.perf_counter() - t0
@@ -51,6 +57,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
+        once = bench_recording(iterations=args.iterations, out=out, every_trial=False)
         rows = [bench_recording(iterations=args.iterations, out=out) for _ in range(args.repeats)]
         verify = subprocess.run(
             [sys.executable, "-m", "rerun", "rrd", "verify", str(out / "recording.rrd")],
@@ -63,11 +70,15 @@ def main() -> int:
             f"N = {r['samples']:.0f}, trials = {r['trials']:.0f}: logging {r['logging_s']:.3f} s, "
             f"run {r['run_s']:.2f} s, file {r['size_mb']:.2f} MB"
         )
+    print(
+        f"for comparison, written once at the end (every_trial=False, not crash-safe): logging "
+        f"{once['logging_s']:.3f} s, file {once['size_mb']:.2f} MB"
+    )
     med = statistics.median(r["logging_s"] for r in rows)
     size = rows[-1]["size_mb"]
     ok = med < 1.0 and size < 15.0 and verify.returncode == 0
     print(
-        f"median logging time {med:.3f} s (< 1 s required), size {size:.2f} MB (< 15 MB required), "
+        f"crash-safe default: median logging time {med:.3f} s (< 1 s required), size {size:.2f} MB (< 15 MB required), "
         f"rrd verify exit {verify.returncode}: {'PASS' if ok else 'FAIL'}"
     )
     return 0 if ok else 1

@@ -11,12 +11,18 @@ Conventions (:mod:`ailc_mj.lifted`): ``y`` and ``e`` are drawn at ``t_i = i dt``
 
 Decisions a reader should know about:
 
+- Inputs are drawn in two panels. The inverse-model law rings at the Nyquist frequency (the
+  ZOH model's sampling zero near z = -1 makes ``Ghat^-1`` a nearly undamped alternating
+  mode), so in case 2 the applied input is a +-500 N band of sample-to-sample alternation
+  around a slow part of about +-15 N. Drawn alone, the band hides the slow part, which is
+  what moves the mass. The upper panel shows ``u`` as applied and says how large the
+  alternation is; the lower one shows ``u`` through the zero-phase FIR [1/4, 1/2, 1/4]
+  (gain 0 at Nyquist, 1 at DC; display only, the data are untouched).
 - The paper's reference starts at ``r'(0)`` of about 6.3 m/s while the plant starts at
-  rest, so the learned input has an impulsive spike in its first samples (hundreds of N)
-  that would flatten the rest of the input plot. Input figures therefore clip the y axis
-  to the range of the input after the first ``_SPIKE_SECONDS`` s (with a margin), state the
-  true peak in the plot, and show the first ``_SPIKE_SECONDS`` s at full scale in an inset.
-  The axis is left alone when the spike is not much larger than the rest.
+  rest, so a learned input may have an impulsive spike in its first samples. The slow
+  panel then clips its y axis to the range after the first ``_SPIKE_SECONDS`` s (with a
+  margin), states the true peak, and shows the first ``_SPIKE_SECONDS`` s in a full-scale
+  inset. The axis is left alone when the spike is not much larger than the rest.
 - Per-iteration error norms are drawn on a log axis (they span orders of magnitude when a
   wrong model makes the error grow before it shrinks).
 - Trials of one run are colored by iteration with viridis, as in the rerun recording.

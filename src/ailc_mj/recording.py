@@ -40,15 +40,20 @@ A view plots against the viewer's active timeline, so each tab names the one it 
 
 Validity after a crash: rerun writes an RRD file's footer (its manifest) only when the sink
 is closed, and ``rerun rrd verify`` rejects a file without one (measured with rerun-sdk
-0.41: a process killed after a ``flush()`` leaves "Missing RRD footer"; concatenated
-footered segments are rejected too). So after every trial the recorder rewrites the whole
-file: a fresh stream with the same ids saves to a temporary file, receives every chunk kept
-so far (built once per trial with ``Chunk.from_columns``, sent with ``send_chunks``, no
-re-encoding from numpy), is closed (footer written), fsynced and renamed over
-``recording.rrd``. A run killed at any moment leaves the recording of every finished trial,
-verifiable. The cost grows with the trials already recorded (the chunks are re-sent, not
-rebuilt); ``scripts/bench_recording.py`` measures it: well under a second for 10 trials at
-N = 1e4.
+0.41: a process killed after a ``flush()`` leaves "Missing RRD footer"; a footer-less
+``write_footer=False`` file is rejected the same way; concatenated footered segments are
+rejected as "more than one RRD manifest"). So after every trial the recorder rewrites the
+whole file: a fresh stream with the same ids saves to a temporary file, receives every
+chunk kept so far (built once with ``Chunk.from_columns``, the columnar equivalent of
+``send_columns``, and re-sent with ``send_chunks``, no re-encoding from numpy), is closed
+(footer written) and renamed over ``recording.rrd``. A run killed at any moment leaves the
+recording of every finished trial, verifiable. No fsync: the rename is atomic for a killed
+process, which is the case guarded against; surviving a power cut is not.
+
+The price is that write k re-sends trials 0..k: the logging time grows with the square of
+the number of trials (the bytes grow linearly). ``scripts/bench_recording.py`` measures it
+for 10 updates at N = 1e4. For long runs pass ``every_trial=False`` to write the file once,
+when the run finishes (nothing survives a crash then).
 """
 
 from __future__ import annotations
@@ -159,6 +164,10 @@ class Recorder:
       animation_rate: frames per second of trial time of the 3D animation, Hz.
       lane_spacing: sideways distance between the lanes of successive trials, m (None: four
         box half-widths).
+      every_trial: rewrite the file after every trial, so a killed run leaves a valid
+        recording of its finished trials (default). False writes it once, when the run
+        finishes: one write instead of one per trial (for long runs), but nothing survives
+        a crash.
 
     Attributes:
       seconds: wall time spent in the observer callbacks so far (the logging time), s.
@@ -173,6 +182,7 @@ class Recorder:
         name: str | None = None,
         animation_rate: float = 50.0,
         lane_spacing: float | None = None,
+        every_trial: bool = True,
     ) -> None:
         if not (math.isfinite(animation_rate) and animation_rate > 0):
             raise ValueError(f"animation_rate must be a positive number of Hz, got {animation_rate!r}")
@@ -182,6 +192,7 @@ class Recorder:
         self.name = name
         self.animation_rate = float(animation_rate)
         self.lane_spacing = lane_spacing
+        self.every_trial = every_trial
         self.seconds = 0.0
         # Chunks that never change once made (static styles, whole trials), and the
         # per-iteration series, kept as values and sent as one chunk per entity at every
@@ -213,7 +224,8 @@ class Recorder:
             *self._iteration_styles(info),
             *self._plant_statics(),
         ]
-        self._write()
+        if self.every_trial:
+            self._write()
         self.seconds += time.perf_counter() - t0
 
     def on_trial(self, rec: TrialRecord) -> None:
@@ -222,7 +234,8 @@ class Recorder:
             raise RuntimeError("Recorder.on_trial called before on_start")
         self._chunks += [*self._trial_signals(rec), *self._plant_motion(rec)]
         self._add_iteration_values(rec)
-        self._write()
+        if self.every_trial:
+            self._write()
         self.seconds += time.perf_counter() - t0
 
     def on_finish(self, sol: Solution) -> None:
@@ -427,9 +440,7 @@ class Recorder:
             stream.send_chunks([*self._chunks, *self._iteration_chunks()])
         finally:
             stream.disconnect()  # closes the file sink: the footer is written
-        # No fsync: the rename makes the switch atomic for a killed process (the case this
-        # guards against); surviving a power cut is not worth ~5 ms a trial here.
-        os.replace(tmp, self.path)
+        os.replace(tmp, self.path)  # atomic for a killed process; no fsync (module docstring)
 
 
 def _log_line(rec: TrialRecord) -> str:
