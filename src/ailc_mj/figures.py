@@ -17,7 +17,9 @@ Decisions a reader should know about:
   around a slow part of about +-15 N. Drawn alone, the band hides the slow part, which is
   what moves the mass. The upper panel shows ``u`` as applied and says how large the
   alternation is; the lower one shows ``u`` through the zero-phase FIR [1/4, 1/2, 1/4]
-  (gain 0 at Nyquist, 1 at DC; display only, the data are untouched).
+  (gain 0 at Nyquist, 1 at DC; display only, the data are untouched). The ringing is
+  excited by the reference's start: with the faded-in ``paper-soft`` reference the
+  alternation at lambda = 0.9, k = 5 measured 0.9 N instead of 519 N.
 - The paper's reference starts at ``r'(0)`` of about 6.3 m/s while the plant starts at
   rest, so a learned input may have an impulsive spike in its first samples. The slow
   panel then clips its y axis to the range after the first ``_SPIKE_SECONDS`` s (with a

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from . import figures
 from .config import preset_config, with_overrides
 from .experiment import build
@@ -218,6 +220,15 @@ def _table(run: figures.RunData) -> list[str]:
     return lines
 
 
+def _ref_rms(run: figures.RunData) -> float:
+    return float(np.sqrt(np.mean(run.reference**2)))
+
+
+def _trials_to(lam: float, fraction: float = 0.01) -> int:
+    """Trials for the designed contraction ``lam`` per trial to shrink the error to ``fraction``."""
+    return math.ceil(math.log(fraction) / math.log(lam)) if 0 < lam < 1 else 1
+
+
 def _rms(run: figures.RunData, k: int) -> float:
     return float(run.rows[run.trial(k)]["rms_error"])
 
@@ -274,11 +285,16 @@ def write_report(out: Path, data: dict[str, figures.RunData], figs: dict[str, Pa
             rho_i, sig_i = float(i.rows[0]["spectral_radius"]), float(i.rows[0]["sigma_max"])
             ratios = _ratios(a)
             lam_ok = bool(ratios) and all(abs(q - 0.99) < 0.005 for q in ratios)
+            r_rms = _ref_rms(a)
             lines += [
                 "| the paper | measured here | verdict |",
                 "|---|---|---|",
-                f"| AILC copes with parameters 25-50 x off; ILC with the wrong model does not (Fig. 4) | "
+                f"| AILC copes with parameters 25-50 x off where ILC with the wrong model does not (Fig. 4) | "
                 f"RMS error at k = 5: AILC {_f(ka)} m, ILC {_f(ki)} m | {_verdict(ka < ki)} |",
+                f"| AILC tracks the reference by k = 5 (Fig. 4, the abstract: 'minimize the tracking error') | "
+                f"AILC RMS error at k = 5 is {_f(ka)} m, {_f(100 * ka / r_rms, '.0f')}% of the reference's RMS "
+                f"({_f(r_rms)} m); at the designed rate, reaching 1% takes {_trials_to(0.99)} trials | "
+                f"{_verdict(ka < 0.1 * r_rms)} |",
                 f"| the identification finds the unknown parameters | after trial 1: zeta_hat = {_f(zeta1)}, "
                 f"omega_n_hat = {_f(wn1)} rad/s (truth {_f(truth[0] if truth else None)}, "
                 f"{_f(truth[1] if truth else None)}) | {_verdict(id_ok)} |",
@@ -333,13 +349,35 @@ def write_report(out: Path, data: dict[str, figures.RunData], figs: dict[str, Pa
                 f"{last['k']}: zeta_hat = {_f(last['zeta_hat'])}, omega_n_hat = {_f(last['omega_n_hat'])} rad/s "
                 f"| {_verdict(ok)} |"
             )
-        peaks = ", ".join(f"lambda {lams[k]:g}: {_f(c2[k].rows[c2[k].trial(K_PAPER)]['input_peak'])} N" for k in order)
+        r_rms = _ref_rms(next(iter(c2.values())))
+        best = order[0]
+        rows.append(
+            "| the responses track the reference at k = 5 (Fig. 6) | RMS error at k = 5 is "
+            + ", ".join(f"{_f(100 * finals[k] / r_rms, '.0f')}%" for k in order)
+            + f" of the reference's RMS ({_f(r_rms)} m) for lambda = "
+            + ", ".join(f"{lams[k]:g}" for k in order)
+            + f"; at lambda {lams[best]:g} reaching 1% takes {_trials_to(lams[best])} trials | "
+            + f"{_verdict(finals[best] < 0.1 * r_rms)} |"
+        )
+        inputs = []
+        for k in order:
+            u = c2[k].U[c2[k].trial(K_PAPER)]
+            slow = figures.lowpass(u)
+            inputs.append(
+                f"lambda {lams[k]:g}: peak {_f(float(np.max(np.abs(u))))} N, of which a sample-to-sample "
+                f"alternation of up to {_f(float(np.max(np.abs(u - slow))))} N around a slow part of at most "
+                f"{_f(float(np.max(np.abs(slow))))} N"
+            )
         lines += [
             *rows,
             "",
-            f"Input peaks at k = 5 ({peaks}) sit in the first samples: the reference starts with "
-            "r'(0) of about 6.3 m/s while the plant starts at rest, so exact tracking of the first samples "
-            "needs an impulsive force. Fig. 5 clips its axis and shows the start in an inset.",
+            f"The inputs at k = 5 ({'; '.join(inputs)}) are dominated by Nyquist-rate ringing: the ZOH model "
+            "of this plant has a sampling zero near z = -1, so Ghat^-1 (the learning gain) has a nearly "
+            "undamped alternating mode, excited by the reference's start (r'(0) of about 6.3 m/s while the "
+            'plant starts at rest; with `trial.reference = "paper-soft"`, faded in, the alternation at '
+            "lambda = 0.9, k = 5 measured 0.9 N instead of 519 N). The mass filters it out; Fig. 5 shows the "
+            "input as applied and its slow part separately. A zero-phase Q-filter is the usual remedy "
+            "(READING.md).",
             "",
         ]
         lines += _img(figs, "fig5", out, "Fig. 5: case 2 inputs at k = 5")
