@@ -13,6 +13,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -43,6 +44,7 @@ def bench_recording(
         "samples": float(exp.problem.samples),
         "trials": float(len(sol.records)),
         "logging_s": rec.seconds,
+        "logging_cpu_s": rec.cpu_seconds,
         "run_s": total - rec.seconds,
         "size_mb": path.stat().st_size / 1e6,
     }
@@ -67,7 +69,8 @@ def main() -> int:
         )
     for r in rows:
         print(
-            f"N = {r['samples']:.0f}, trials = {r['trials']:.0f}: logging {r['logging_s']:.3f} s, "
+            f"N = {r['samples']:.0f}, trials = {r['trials']:.0f}: logging {r['logging_s']:.3f} s "
+            f"(CPU {r['logging_cpu_s']:.3f} s), "
             f"run {r['run_s']:.2f} s, file {r['size_mb']:.2f} MB"
         )
     print(
@@ -75,6 +78,8 @@ def main() -> int:
         f"{once['logging_s']:.3f} s, file {once['size_mb']:.2f} MB"
     )
     med = statistics.median(r["logging_s"] for r in rows)
+    load = os.getloadavg()[0]
+    print(f"load average {load:.1f} on {os.cpu_count()} CPUs (other processes inflate the wall times)")
     size = rows[-1]["size_mb"]
     ok = med < 1.0 and size < 15.0 and verify.returncode == 0
     print(

@@ -117,6 +117,18 @@ def test_blueprint_ids_and_verify(cli_run: Path) -> None:
     recs, bps = reader.recordings(), reader.blueprints()
     assert [r.application_id for r in recs] == [APPLICATION_ID]
     assert [b.application_id for b in bps] == [APPLICATION_ID]
+    classes: list[str] = []
+    names: list[str] = []
+    for chunk in reader.stream(store=bps[0]).to_chunks():
+        rb = chunk.to_record_batch()
+        for col_name in rb.schema.names:
+            if col_name.endswith(("class_identifier", "display_name")):
+                vals = [v[0] for v in rb.column(col_name).to_pylist() if v]
+                (classes if col_name.endswith("class_identifier") else names).extend(vals)
+    assert sorted(set(classes)) == ["3D", "TextDocument", "TextLog", "TimeSeries"]
+    assert classes.count("TimeSeries") == 8
+    for view in ("reference r and outputs", "errors e_k", "inputs u_k", "error norms", "zeta_hat", "omega_n_hat"):
+        assert any(n.startswith(view) for n in names), view
     res = verify(path)
     assert res.returncode == 0, res.stderr
 

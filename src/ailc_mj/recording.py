@@ -29,7 +29,7 @@ What is in the file (entity paths, and the timelines each is indexed on):
   (origin + position * joint axis). Decision: every trial is drawn at once in its own lane,
   offset sideways by ``lane_spacing`` (the real plant has one lane, at k = 0), so scrubbing
   ``t`` shows how each trial moved; the animation is sub-sampled to ``animation_rate`` frames
-  per second of trial time (50 Hz: 500 frames for T = 10 s, whatever dt), which keeps a
+  per second of trial time (25 Hz: 250 frames for T = 10 s, whatever dt), which keeps a
   N = 1e4 run small. The pose at ``t = 0`` is the initial state.
 - ``/run/notes``: a markdown note on the run (law, grid, truth, initial estimate, how to read).
 
@@ -171,6 +171,8 @@ class Recorder:
 
     Attributes:
       seconds: wall time spent in the observer callbacks so far (the logging time), s.
+      cpu_seconds: CPU time of this process over the same spans (all threads, rerun's
+        encoder included), s: the logging cost without other processes' load.
     """
 
     def __init__(
@@ -180,7 +182,7 @@ class Recorder:
         geometry: SliderShape | None = None,
         recording_id: str | None = None,
         name: str | None = None,
-        animation_rate: float = 50.0,
+        animation_rate: float = 25.0,
         lane_spacing: float | None = None,
         every_trial: bool = True,
     ) -> None:
@@ -194,6 +196,7 @@ class Recorder:
         self.lane_spacing = lane_spacing
         self.every_trial = every_trial
         self.seconds = 0.0
+        self.cpu_seconds = 0.0
         # Chunks that never change once made (static styles, whole trials), and the
         # per-iteration series, kept as values and sent as one chunk per entity at every
         # write (one chunk per entity and trial would cost ~2 kB of schema each).
@@ -207,7 +210,7 @@ class Recorder:
     # --- observer -------------------------------------------------------------------------
 
     def on_start(self, info: RunInfo) -> None:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         self._info = info
         p = info.problem
         # the time grids, once, as integer nanoseconds (rerun's duration unit)
@@ -227,9 +230,10 @@ class Recorder:
         if self.every_trial:
             self._write()
         self.seconds += time.perf_counter() - t0
+        self.cpu_seconds += time.process_time() - c0
 
     def on_trial(self, rec: TrialRecord) -> None:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         if self._info is None:
             raise RuntimeError("Recorder.on_trial called before on_start")
         self._chunks += [*self._trial_signals(rec), *self._plant_motion(rec)]
@@ -237,13 +241,15 @@ class Recorder:
         if self.every_trial:
             self._write()
         self.seconds += time.perf_counter() - t0
+        self.cpu_seconds += time.process_time() - c0
 
     def on_finish(self, sol: Solution) -> None:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         level = "INFO" if sol.status.value in ("converged", "max_iterations") else "WARN"
         self._log.append((sol.stopped_at, f"run {sol.status.value}: {sol.message}; best trial {sol.best_k}", level))
         self._write()
         self.seconds += time.perf_counter() - t0
+        self.cpu_seconds += time.process_time() - c0
 
     # --- content --------------------------------------------------------------------------
 
@@ -386,7 +392,7 @@ class Recorder:
         offset = rec.k * spacing * lateral
         centers = origin + offset + pos[idx, None] * axis
         a = anchor + offset
-        coils, amp = 8, 0.5 * float(half[1])
+        coils, amp = 6, 0.5 * float(half[1])
         strips = _spring_strips(a, centers - half[0] * axis, lateral, coils, amp)
         it = np.full(idx.shape[0], rec.k, dtype=np.int64)
         indexes = [rr.TimeColumn("t", duration=_ns(times)), rr.TimeColumn("iteration", sequence=it)]
