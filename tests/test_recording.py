@@ -222,3 +222,24 @@ def test_recorder_rejects_bad_rate(tmp_path: Path) -> None:
         Recorder(tmp_path / "x.rrd", animation_rate=0.0)
     with pytest.raises(ValueError, match="signal must be one of"):
         trial_entity("q", 0)
+
+
+def test_resumed_run_records_the_history_too(tmp_path: Path) -> None:
+    """Resuming after trial 1 with ``history``: the recording holds trials 0..3."""
+    exp = build(small_config(iterations=3))
+
+    class Keep:
+        def __init__(self) -> None:
+            self.records: list[TrialRecord] = []
+
+        def on_trial(self, rec: TrialRecord) -> None:
+            self.records.append(rec)
+
+    keep = Keep()
+    with pytest.raises(RuntimeError, match="boom"):
+        exp.run([keep, _Boom(1)])
+    path = tmp_path / "r.rrd"
+    exp.run([Recorder(path, history=keep.records)], history=keep.records)
+    data = read_recording(path)
+    assert trial_keys(data, "e") == [0, 1, 2, 3]
+    assert data["/errors/rms"]["iteration"] == [0, 1, 2, 3]

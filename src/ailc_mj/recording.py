@@ -168,6 +168,8 @@ class Recorder:
         recording of its finished trials (default). False writes it once, when the run
         finishes: one write instead of one per trial (for long runs), but nothing survives
         a crash.
+      history: records of trials already run, when a run is resumed (the ``history`` of
+        :func:`ailc_mj.loop.run_ailc`): recorded at start, so the file holds every trial.
 
     Attributes:
       seconds: wall time spent in the observer callbacks so far (the logging time), s.
@@ -185,6 +187,7 @@ class Recorder:
         animation_rate: float = 25.0,
         lane_spacing: float | None = None,
         every_trial: bool = True,
+        history: Sequence[TrialRecord] = (),
     ) -> None:
         if not (math.isfinite(animation_rate) and animation_rate > 0):
             raise ValueError(f"animation_rate must be a positive number of Hz, got {animation_rate!r}")
@@ -195,6 +198,7 @@ class Recorder:
         self.animation_rate = float(animation_rate)
         self.lane_spacing = lane_spacing
         self.every_trial = every_trial
+        self.history = tuple(history)
         self.seconds = 0.0
         self.cpu_seconds = 0.0
         # Chunks that never change once made (static styles, whole trials), and the
@@ -227,6 +231,8 @@ class Recorder:
             *self._iteration_styles(info),
             *self._plant_statics(),
         ]
+        for rec in self.history:
+            self._add_trial(rec)
         if self.every_trial:
             self._write()
         self.seconds += time.perf_counter() - t0
@@ -236,8 +242,7 @@ class Recorder:
         t0, c0 = time.perf_counter(), time.process_time()
         if self._info is None:
             raise RuntimeError("Recorder.on_trial called before on_start")
-        self._chunks += [*self._trial_signals(rec), *self._plant_motion(rec)]
-        self._add_iteration_values(rec)
+        self._add_trial(rec)
         if self.every_trial:
             self._write()
         self.seconds += time.perf_counter() - t0
@@ -252,6 +257,10 @@ class Recorder:
         self.cpu_seconds += time.process_time() - c0
 
     # --- content --------------------------------------------------------------------------
+
+    def _add_trial(self, rec: TrialRecord) -> None:
+        self._chunks += [*self._trial_signals(rec), *self._plant_motion(rec)]
+        self._add_iteration_values(rec)
 
     def _last(self) -> int:
         assert self._info is not None
