@@ -46,6 +46,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from .loop import Solution
 from .model import Array
@@ -171,6 +172,21 @@ def _save(fig: Figure, path: str | Path) -> Path:
     plt.close(fig)
     os.replace(tmp, path)
     return path
+
+
+def _plain_log_labels(ax: Axes) -> None:
+    """Label a log y axis with plain numbers ("0.75", not "7.5 x 10^-1"), at 1, 2 and 5 per
+    decade (so 0.2 is not read off a lone "0.1" tick), and at every minor tick when the data
+    span less than a decade (else there may be no labeled tick at all)."""
+    fmt = FuncFormatter(lambda v, _pos: f"{v:.3g}")
+    lo, hi = ax.get_ylim()
+    if hi / lo < 10:
+        ax.yaxis.set_minor_formatter(fmt)
+    else:
+        ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_major_formatter(fmt)
+    ax.tick_params(axis="y", which="minor", labelsize=7)
 
 
 def _k_label(run: RunData, k: int) -> str:
@@ -381,6 +397,7 @@ def parameters_figure(runs: Sequence[RunData], path: str | Path, *, title: str) 
         pos = [v for v in allv if v > 0]
         if pos and max(pos) / min(pos) > 20:
             ax.set_yscale("log")
+            _plain_log_labels(ax)
         ax.set_xlabel("iteration k (estimate after trial k)")
         ax.set_ylabel(f"{sym}_hat {unit}")
         ax.xaxis.get_major_locator().set_params(integer=True)
@@ -400,10 +417,11 @@ def rms_figure(runs: Sequence[RunData], path: str | Path, *, title: str = "Error
         )
     ax.set_xlabel("iteration k")
     ax.set_ylabel("error RMS [m] (log scale)")
+    _plain_log_labels(ax)
     ax.xaxis.get_major_locator().set_params(integer=True)
     ax.set_title(title)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="best")
+    _legend_below(ax)
     return _save(fig, path)
 
 
