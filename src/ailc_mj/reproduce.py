@@ -291,10 +291,11 @@ def write_report(out: Path, data: dict[str, figures.RunData], figs: dict[str, Pa
                 "|---|---|---|",
                 f"| AILC copes with parameters 25-50 x off where ILC with the wrong model does not (Fig. 4) | "
                 f"RMS error at k = 5: AILC {_f(ka)} m, ILC {_f(ki)} m | {_verdict(ka < ki)} |",
-                f"| AILC tracks the reference by k = 5 (Fig. 4, the abstract: 'minimize the tracking error') | "
+                "| AILC is 'suitable for linear systems that have unknown parameters' (abstract); Fig. 4 shows "
+                "its output at k = 5 against ILC's | "
                 f"AILC RMS error at k = 5 is {_f(ka)} m, {_f(100 * ka / r_rms, '.0f')}% of the reference's RMS "
                 f"({_f(r_rms)} m); at the designed rate, reaching 1% takes {_trials_to(0.99)} trials | "
-                f"{_verdict(ka < 0.1 * r_rms)} |",
+                f"{'agrees' if ka < 0.1 * r_rms else '**not by k = 5**: far from tracking'} |",
                 f"| the identification finds the unknown parameters | after trial 1: zeta_hat = {_f(zeta1)}, "
                 f"omega_n_hat = {_f(wn1)} rad/s (truth {_f(truth[0] if truth else None)}, "
                 f"{_f(truth[1] if truth else None)}) | {_verdict(id_ok)} |",
@@ -303,7 +304,7 @@ def write_report(out: Path, data: dict[str, figures.RunData], figs: dict[str, Pa
                 f"| convergence is assured when the eigenvalues of I - Gamma G are below 1 (eq. 14) | ILC "
                 f"keeps rho = {_f(rho_i)} < 1 but sigma_max = {_f(sig_i)}: no monotonic convergence; its "
                 f"RMS error goes {', '.join(_f(float(r['rms_error']), '.3g') for r in i.rows)} m | "
-                f"{'incomplete: rho < 1 does not prevent growth' if sig_i >= 1 else 'agrees'} |",
+                f"{'**does not agree**: rho < 1 did not prevent growth' if sig_i >= 1 else 'agrees'} |",
                 "",
                 "With lambda = 0.99 read literally (Gamma = (1 - lambda) Ghat^-1, see READING.md), even the "
                 "exact model removes only 1% of the error per trial, so at k = 5 AILC has not converged; it "
@@ -352,12 +353,12 @@ def write_report(out: Path, data: dict[str, figures.RunData], figs: dict[str, Pa
         r_rms = _ref_rms(next(iter(c2.values())))
         best = order[0]
         rows.append(
-            "| the responses track the reference at k = 5 (Fig. 6) | RMS error at k = 5 is "
+            "| Fig. 6 presents the k = 5 responses as the method's result | RMS error at k = 5 is "
             + ", ".join(f"{_f(100 * finals[k] / r_rms, '.0f')}%" for k in order)
             + f" of the reference's RMS ({_f(r_rms)} m) for lambda = "
             + ", ".join(f"{lams[k]:g}" for k in order)
             + f"; at lambda {lams[best]:g} reaching 1% takes {_trials_to(lams[best])} trials | "
-            + f"{_verdict(finals[best] < 0.1 * r_rms)} |"
+            + f"{'agrees' if finals[best] < 0.1 * r_rms else '**not by k = 5**: far from tracking'} |"
         )
         inputs = []
         for k in order:
