@@ -52,8 +52,10 @@ process, which is the case guarded against; surviving a power cut is not.
 
 The price is that write k re-sends trials 0..k: the logging time grows with the square of
 the number of trials (the bytes grow linearly). ``scripts/bench_recording.py`` measures it
-for 10 updates at N = 1e4. For long runs pass ``every_trial=False`` to write the file once,
-when the run finishes (nothing survives a crash then).
+for 10 updates at N = 1e4: 8.0 MB, 0.68-0.86 s of logging (median 0.80 s; load average 5.4
+on 2 CPUs), against 0.2 s for a single write at the end. For long runs pass
+``every_trial=False`` to write the file once, when the run finishes (nothing survives a
+crash then).
 """
 
 from __future__ import annotations
