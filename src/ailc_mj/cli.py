@@ -84,7 +84,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     exp = build(config)
     prepare_output_dir(out, force=args.force)
     observers: list[Any] = [RunWriter(out, config=config.to_dict())]
-    if not args.no_record:
+    if args.no_record:
+        (out / "recording.rrd").unlink(missing_ok=True)  # never leave an earlier run's recording
+    else:
         from .recording import Recorder
 
         geometry = getattr(exp.plant, "geometry", None)

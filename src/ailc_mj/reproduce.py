@@ -134,6 +134,7 @@ def reproduce(
         run_dir = out / pr.key
         prepare_output_dir(run_dir, force=True)
         observers: list[Any] = [RunWriter(run_dir, config=config.to_dict()), _Progress(pr.key, say, brief=brief)]
+        (run_dir / "recording.rrd").unlink(missing_ok=True)  # never leave an earlier run's recording
         if record:
             from .recording import Recorder
 
