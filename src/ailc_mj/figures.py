@@ -1,0 +1,480 @@
+"""Figures of runs, headless (matplotlib's Agg backend), as PNG files.
+
+This is the only module that imports ``matplotlib``. Functions take plain data
+(:class:`RunData`, loaded from a run directory with :func:`load_run` or made from a
+:class:`ailc_mj.loop.Solution` with :func:`from_solution`), never the plant, so
+``ailc-mj plot DIR`` redraws a finished run without running anything.
+
+Conventions (:mod:`ailc_mj.lifted`): ``y`` and ``e`` are drawn at ``t_i = i dt`` (i = 1..N);
+``u(i)`` is drawn as the zero-order hold it is, a step held over ``[i dt, (i+1) dt)``.
+"Trial k" is row k of the run: input ``U_k``, output ``Y_k``, error ``e_k = R - Y_k``.
+
+Decisions a reader should know about:
+
+- Inputs are drawn in two panels. The inverse-model law rings at the Nyquist frequency (the
+  ZOH model's sampling zero near z = -1 makes ``Ghat^-1`` a nearly undamped alternating
+  mode), so in case 2 the applied input is a +-500 N band of sample-to-sample alternation
+  around a slow part of about +-15 N. Drawn alone, the band hides the slow part, which is
+  what moves the mass. The upper panel shows ``u`` as applied and says how large the
+  alternation is; the lower one shows ``u`` through the zero-phase FIR [1/4, 1/2, 1/4]
+  (gain 0 at Nyquist, 1 at DC; display only, the data are untouched). The ringing is
+  excited by the reference's start: with the faded-in ``paper-soft`` reference the
+  alternation at lambda = 0.9, k = 5 measured 0.9 N instead of 519 N.
+- The paper's reference starts at ``r'(0)`` of about 6.3 m/s while the plant starts at
+  rest, so a learned input may have an impulsive spike in its first samples. The slow
+  panel then clips its y axis to the range after the first ``_SPIKE_SECONDS`` s (with a
+  margin), states the true peak, and shows the first ``_SPIKE_SECONDS`` s in a full-scale
+  inset. The axis is left alone when the spike is not much larger than the rest.
+- Per-iteration error norms are drawn on a log axis (they span orders of magnitude when a
+  wrong model makes the error grow before it shrinks).
+- Trials of one run are colored by iteration with viridis, as in the rerun recording.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless; must precede pyplot
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+from .loop import Solution
+from .model import Array
+from .reference import output_times
+from .storage import load_summary, load_trials
+
+_SPIKE_SECONDS = 0.2
+_SPIKE_RATIO = 4.0
+_DPI = 130
+_LEGEND_Y = -0.2  # legends sit under the axes, clear of the x label (axes fraction)
+_LINESTYLES = ("-", "--", "-.", ":")
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """One run as plain arrays.
+
+    Attributes:
+      label: legend label (e.g. "AILC, lambda = 0.99").
+      dt: control period, s.
+      reference: ``R`` (N,), m.
+      U, Y, E: inputs (N), outputs and errors (m) as (trials x N) arrays.
+      rows: the per-trial rows of ``summary.json`` (:meth:`ailc_mj.loop.TrialRecord.metrics`).
+      true_params: the plant's ``(zeta, omega_n)``, if known.
+      status: how the run ended.
+    """
+
+    label: str
+    dt: float
+    reference: Array
+    U: Array
+    Y: Array
+    E: Array
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    true_params: tuple[float, float] | None = None
+    status: str = ""
+
+    def __post_init__(self) -> None:
+        n = self.reference.shape[0]
+        for name in ("U", "Y", "E"):
+            a = getattr(self, name)
+            if a.ndim != 2 or a.shape[1] != n:
+                raise ValueError(f"RunData.{name} must have shape (trials, {n}), got {a.shape}")
+        if len(self.rows) not in (0, self.trials):
+            raise ValueError(f"RunData.rows must have {self.trials} rows, got {len(self.rows)}")
+
+    @property
+    def trials(self) -> int:
+        return int(self.Y.shape[0])
+
+    @property
+    def samples(self) -> int:
+        return int(self.reference.shape[0])
+
+    @property
+    def t(self) -> Array:
+        """Output times ``t_i = i dt`` (N,), s."""
+        return output_times(self.dt, self.samples)
+
+    def column(self, name: str) -> Array:
+        """A per-trial quantity from ``rows`` (trials,), NaN where missing."""
+        return np.array([np.nan if r.get(name) is None else float(r[name]) for r in self.rows])
+
+    def trial(self, k: int) -> int:
+        """``k`` if the run has trial ``k``, else its last trial."""
+        return min(k, self.trials - 1)
+
+
+def load_run(path: str | Path, *, label: str | None = None) -> RunData:
+    """A run directory written by :class:`ailc_mj.storage.RunWriter`."""
+    path = Path(path)
+    summary = load_summary(path)
+    arrays = load_trials(path)
+    truth = summary.get("true_params")
+    rows = summary.get("iterations", [])
+    y = arrays["Y"]
+    return RunData(
+        label=label or str(summary.get("config", {}).get("name", path.name)),
+        dt=float(summary["dt"]),
+        reference=arrays["R"],
+        U=arrays["U"],
+        Y=y,
+        E=arrays["E"],
+        rows=rows[: y.shape[0]],
+        true_params=None if truth is None else (float(truth["zeta"]), float(truth["omega_n"])),
+        status=str(summary.get("status", "")),
+    )
+
+
+def from_solution(sol: Solution, *, label: str) -> RunData:
+    """A finished :class:`ailc_mj.loop.Solution`."""
+    truth = sol.info.true_params
+    return RunData(
+        label=label,
+        dt=sol.info.problem.dt,
+        reference=sol.info.problem.reference,
+        U=sol.stack("u"),
+        Y=sol.stack("y"),
+        E=sol.stack("e"),
+        rows=[r.metrics() for r in sol.records],
+        true_params=None if truth is None else (float(truth[0]), float(truth[1])),
+        status=sol.status.value,
+    )
+
+
+# --- helpers -------------------------------------------------------------------------------
+
+
+def _viridis(k: int, last: int) -> Any:
+    return plt.get_cmap("viridis")(0.0 if last <= 0 else k / last)
+
+
+def _run_colors(n: int) -> list[Any]:
+    return [plt.get_cmap("tab10")(i % 10) for i in range(n)]
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=_DPI, bbox_inches="tight")  # keeps legends placed below the axes
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def _plain_log_labels(ax: Axes) -> None:
+    """Label a log y axis with plain numbers ("0.75", not "7.5 x 10^-1"), at 1, 2 and 5 per
+    decade (so 0.2 is not read off a lone "0.1" tick), and at every minor tick when the data
+    span less than a decade (else there may be no labeled tick at all)."""
+    fmt = FuncFormatter(lambda v, _pos: f"{v:.3g}")
+    lo, hi = ax.get_ylim()
+    if hi / lo < 10:
+        ax.yaxis.set_minor_formatter(fmt)
+    else:
+        ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_major_formatter(fmt)
+    ax.tick_params(axis="y", which="minor", labelsize=7)
+
+
+def _k_label(run: RunData, k: int) -> str:
+    kk = run.trial(k)
+    return f"k = {kk}" if kk == k else f"k = {kk} (last trial; stopped: {run.status})"
+
+
+def _clip_inputs(ax: Axes, t_in: Array, inputs: list[Array], dt: float) -> float | None:
+    """Clip the y axis past the initial spike; return the full peak if clipped."""
+    head = max(1, round(_SPIKE_SECONDS / dt))
+    peak = max(float(np.max(np.abs(u))) for u in inputs)
+    tails = [np.abs(u[head:]) for u in inputs if u.shape[0] > head]
+    rest = max((float(np.max(a)) for a in tails if a.size), default=0.0)
+    if rest <= 0 or peak <= _SPIKE_RATIO * rest:
+        return None
+    lim = 1.3 * rest
+    ax.set_ylim(-lim, lim)
+    return peak
+
+
+def _inset_spike(ax: Axes, t_in: Array, inputs: list[Array], styles: list[dict[str, Any]], dt: float) -> None:
+    head = max(2, round(_SPIKE_SECONDS / dt))
+    ins = ax.inset_axes((0.62, 0.58, 0.35, 0.38))
+    for u, st in zip(inputs, styles, strict=True):
+        ins.step(t_in[:head], u[:head], where="post", **st)
+    ins.set_title(f"first {_SPIKE_SECONDS:g} s, full scale", fontsize=7)
+    ins.tick_params(labelsize=6)
+    ins.set_xlabel("t [s]", fontsize=6)
+    ins.set_ylabel("u [N]", fontsize=6)
+    ins.grid(alpha=0.3)
+
+
+# --- figures -------------------------------------------------------------------------------
+
+
+def reference_figure(run: RunData, path: str | Path, *, title: str = "Reference r(t), eq. (23)") -> Path:
+    """Fig. 3: the reference."""
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(run.t, run.reference, color="k", lw=1.4, label="r(t_i), t_i = i dt")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("desired position r [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    _legend_below(ax)
+    return _save(fig, path)
+
+
+def outputs_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
+    """Outputs ``y_k`` of several runs against the reference (Figs. 4 and 6)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(runs[0].t, runs[0].reference, color="k", lw=2.2, alpha=0.35, label="reference r")
+    for i, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        kk = run.trial(k)
+        ax.plot(run.t, run.Y[kk], color=c, lw=1.2, ls=_LINESTYLES[i % 4], label=f"{run.label}: y, {_k_label(run, k)}")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("position y [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    _legend_below(ax)
+    return _save(fig, path)
+
+
+def errors_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
+    """Errors ``e_k = r - y_k`` of several runs (Fig. 7)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for i, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        kk = run.trial(k)
+        rms = float(np.sqrt(np.mean(run.E[kk] ** 2)))
+        ax.plot(
+            run.t,
+            run.E[kk],
+            color=c,
+            lw=1.1,
+            ls=_LINESTYLES[i % 4],
+            label=f"{run.label}: e, {_k_label(run, k)} (RMS {rms:.3g} m)",
+        )
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("tracking error e = r - y [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    _legend_below(ax)
+    return _save(fig, path)
+
+
+def inputs_figure(runs: Sequence[RunData], k: int, path: str | Path, *, title: str) -> Path:
+    """Inputs ``u_k`` of several runs, as held steps (Fig. 5); see the module docstring."""
+    series = [(f"{run.label}: u, {_k_label(run, k)}", run.U[run.trial(k)]) for run in runs]
+    styles = [{"color": c, "lw": 1.0, "ls": _LINESTYLES[i % 4]} for i, c in enumerate(_run_colors(len(runs)))]
+    return _inputs_plot(series, styles, runs[0].t - runs[0].dt, runs[0].dt, title, path)
+
+
+def lowpass(u: Array) -> Array:
+    """``u`` through the zero-phase FIR [1/4, 1/2, 1/4]: removes the sample-to-sample
+    alternation (gain 0 at the Nyquist frequency), keeps slow content (gain 1 at 0 Hz).
+    Edges are mirrored (``u[-1] := u[1]``) so an alternating signal stays cancelled there;
+    repeating the edge sample would leave a spike of half the alternation. Display only."""
+    p = np.pad(np.asarray(u, dtype=np.float64), 1, mode="reflect")
+    return 0.25 * p[:-2] + 0.5 * p[1:-1] + 0.25 * p[2:]
+
+
+def _inputs_plot(
+    series: list[tuple[str | None, Array]],
+    styles: list[dict[str, Any]],
+    t_in: Array,
+    dt: float,
+    title: str,
+    path: str | Path,
+) -> Path:
+    """Two panels: the input as applied, and its slow part (Nyquist alternation removed).
+
+    The inverse-model law rings at the Nyquist frequency (the ZOH model's sampling zero
+    near z = -1 makes ``Ghat^-1`` a near-undamped alternating mode), so the applied input
+    can be a +-hundreds-of-N band around a slow part of a few N. Drawn alone, the band
+    hides the slow part, which is what moves the mass; the lower panel shows it.
+    """
+    fig, (top, bot) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True)
+    raw = [u for _, u in series]
+    slow = [lowpass(u) for u in raw]
+    # the largest input first, so the smaller ones stay visible on top of its band
+    peaks = [float(np.max(np.abs(u))) for u in raw]
+    for z, j in enumerate(np.argsort(peaks)[::-1]):
+        (label, u), v, st = series[j], slow[j], styles[j]
+        top.step(t_in, u, where="post", label=label, zorder=2 + z, **st)
+        bot.step(t_in, v, where="post", zorder=2 + z, **st)
+    peak = max(peaks)
+    alt = max(float(np.max(np.abs(u - v))) for u, v in zip(raw, slow, strict=True))
+    note = f"u as applied: peak |u| = {peak:.3g} N"
+    if alt > 0.25 * peak:
+        note += (
+            f"; the solid band is a sample-to-sample alternation of up to {alt:.3g} N\n(Nyquist ringing of the "
+            "inverse model: its sampling zero is near z = -1); the mass filters it out, see below"
+        )
+    top.set_title(f"{title}\n{note}", fontsize=9)
+    top.set_ylabel("u as applied [N]")
+    bot.set_ylabel("slow part of u [N]")
+    bot.set_title("slow part: u filtered by [1/4, 1/2, 1/4] (removes the alternation; display only)", fontsize=9)
+    spike = _clip_inputs(bot, t_in, slow, dt)
+    if spike is not None:
+        bot.text(
+            0.01,
+            0.02,
+            f"y axis clipped: the first samples reach {spike:.3g} N (inset) because r'(0) != 0 while the "
+            "plant starts at rest",
+            transform=bot.transAxes,
+            fontsize=7,
+            color="0.2",
+        )
+        _inset_spike(bot, t_in, slow, styles, dt)
+    for ax in (top, bot):
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.grid(alpha=0.3)
+    bot.set_xlabel("time t [s]")
+    handles, labels = top.get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: [lab for lab, _ in series].index(labels[i]))
+    if handles:
+        bot.legend(
+            [handles[i] for i in order],
+            [labels[i] for i in order],
+            loc="upper center",
+            bbox_to_anchor=(0.5, _LEGEND_Y),
+            ncol=2 if len(handles) <= 6 else 4,
+            fontsize=8,
+        )
+    return _save(fig, path)
+
+
+def _legend_below(ax: Axes, source: Axes | None = None, ncol: int = 2) -> None:
+    """The legend under ``ax`` (outside the data), with the entries of ``source``."""
+    handles, labels = (source or ax).get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, _LEGEND_Y), ncol=ncol, fontsize=8)
+
+
+def parameters_figure(runs: Sequence[RunData], path: str | Path, *, title: str) -> Path:
+    """Estimates ``zeta_hat_k`` and ``omega_n_hat_k`` per iteration against the truth (Fig. 8).
+
+    Row k is the estimate identified from trial k (used to compute ``U_(k+1)``); error
+    bars are one standard error where the identification reports one. A log y axis is
+    used when the estimates span more than a factor 20 (e.g. case 1 starts 25-50 x off).
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    truth = next((r.true_params for r in runs if r.true_params is not None), None)
+    for ax, (name, i, sym, unit) in zip(
+        axes, (("zeta_hat", 0, "zeta", "[-]"), ("omega_n_hat", 1, "omega_n", "[rad/s]")), strict=True
+    ):
+        allv = []
+        for j, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+            est = run.column(name)
+            se = run.column("zeta_se" if i == 0 else "omega_n_se")
+            ks = np.arange(est.shape[0])
+            yerr = np.where(np.isfinite(se), se, 0.0)
+            ax.errorbar(
+                ks + 0.06 * (j - (len(runs) - 1) / 2),
+                est,
+                yerr=yerr,
+                color=c,
+                marker="os^dv"[j % 5],
+                ms=4,
+                lw=1.0,
+                capsize=2,
+                label=run.label,
+            )
+            allv += list(est[np.isfinite(est)])
+        if truth is not None:
+            ax.axhline(truth[i], color="k", ls="--", lw=1.0, label=f"true {sym} = {truth[i]:g}")
+            allv.append(truth[i])
+        pos = [v for v in allv if v > 0]
+        if pos and max(pos) / min(pos) > 20:
+            ax.set_yscale("log")
+            _plain_log_labels(ax)
+        ax.set_xlabel("iteration k (estimate after trial k)")
+        ax.set_ylabel(f"{sym}_hat {unit}")
+        ax.xaxis.get_major_locator().set_params(integer=True)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def rms_figure(runs: Sequence[RunData], path: str | Path, *, title: str = "Error RMS per iteration") -> Path:
+    """Error RMS ``||e_k||_2 / sqrt(N)`` per iteration, log axis, one line per run."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for j, (run, c) in enumerate(zip(runs, _run_colors(len(runs)), strict=True)):
+        rms = np.sqrt(np.mean(run.E**2, axis=1))
+        ax.semilogy(
+            np.arange(run.trials), rms, color=c, marker="os^dv"[j % 5], ms=4, ls=_LINESTYLES[j % 4], label=run.label
+        )
+    ax.set_xlabel("iteration k")
+    ax.set_ylabel("error RMS [m] (log scale)")
+    _plain_log_labels(ax)
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, which="both")
+    _legend_below(ax)
+    return _save(fig, path)
+
+
+def trials_figure(run: RunData, signal: str, path: str | Path, *, title: str | None = None) -> Path:
+    """Every trial of one run for ``signal`` "y", "e" or "u", colored by iteration."""
+    if signal not in ("y", "e", "u"):
+        raise ValueError(f"signal must be 'y', 'e' or 'u', got {signal!r}")
+    data = {"y": run.Y, "e": run.E, "u": run.U}[signal]
+    last = run.trials - 1
+    names = {"y": ("position y [m]", "outputs"), "e": ("tracking error e = r - y [m]", "errors"), "u": ("", "inputs")}
+    head = title or f"{run.label}: {names[signal][1]} of every trial (dark = early)"
+    labels = [f"trial {k}" if run.trials <= 12 or k in (0, last) else None for k in range(run.trials)]
+    styles = [{"color": _viridis(k, last), "lw": 1.0} for k in range(run.trials)]
+    if signal == "u":
+        return _inputs_plot(list(zip(labels, data, strict=True)), styles, run.t - run.dt, run.dt, head, path)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    if signal == "y":
+        ax.plot(run.t, run.reference, color="k", lw=2.2, alpha=0.35, label="reference r")
+    for k in range(run.trials):
+        ax.plot(run.t, data[k], label=labels[k], **styles[k])
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(names[signal][0])
+    ax.set_title(head)
+    ax.grid(alpha=0.3)
+    _legend_below(ax, ncol=4)
+    return _save(fig, path)
+
+
+def run_figures(run: RunData, out: str | Path) -> list[Path]:
+    """The figures of one run (``ailc-mj plot``): reference, every trial, parameters, RMS."""
+    out = Path(out)
+    paths = [
+        reference_figure(run, out / "reference.png"),
+        trials_figure(run, "y", out / "outputs.png"),
+        trials_figure(run, "e", out / "errors.png"),
+        trials_figure(run, "u", out / "inputs.png"),
+        rms_figure([run], out / "rms.png", title=f"{run.label}: error RMS per iteration"),
+    ]
+    if run.rows:
+        paths.append(parameters_figure([run], out / "parameters.png", title=f"{run.label}: estimated parameters"))
+    return paths
+
+
+__all__ = [
+    "RunData",
+    "errors_figure",
+    "from_solution",
+    "inputs_figure",
+    "load_run",
+    "outputs_figure",
+    "parameters_figure",
+    "reference_figure",
+    "rms_figure",
+    "run_figures",
+    "trials_figure",
+]
