@@ -13,6 +13,13 @@ For the input-domain iteration matrix ``M = Q (I - L G)`` (:mod:`ailc_mj.laws`):
 sigma_max is the square root of the largest eigenvalue of ``M^T M``, found by Lanczos
 (ARPACK) on O(N) matrix-vector products, so no N x N matrix is formed; below
 ``dense_limit`` samples it is computed from the dense M instead.
+
+rho: closed-form when the law provides it (the unfiltered inverse and Arimoto laws, whose M
+is lower-triangular Toeplitz); otherwise (Q-filtered or norm-optimal laws) the largest
+eigenvalue modulus of M, from the dense M up to ``dense_limit`` and from ARPACK's
+Arnoldi iteration on matvecs above it (NaN if it does not converge). M is far from normal
+for a wrong model, so its eigenvalues are sensitive to rounding; sigma_max is the robust
+figure and rho the asymptotic one, as above.
 """
 
 from __future__ import annotations
@@ -99,11 +106,27 @@ def certify(
         v0 = np.random.default_rng(0).standard_normal(n)
         try:
             top = scipy.sparse.linalg.eigsh(
-                op, k=1, which="LA", v0=v0, tol=rtol, ncv=min(n, 24), return_eigenvectors=False
+                op, k=1, which="LA", v0=v0, tol=rtol, ncv=min(n, 24), maxiter=200, return_eigenvectors=False
             )
             sigma = math.sqrt(max(float(top[0]), 0.0))
         except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
             sigma = math.nan
+        if rho is None:
+            rho = _arnoldi_radius(update, true, n, v0)
     if not math.isfinite(sigma):
         sigma = math.inf if math.isnan(sigma) is False else sigma
     return Certificate(float(rho) if rho is not None else math.nan, sigma)
+
+
+def _arnoldi_radius(update: LawUpdate, true: DiscreteModel, n: int, v0: Array) -> float:
+    """Largest ``|eigenvalue|`` of M by ARPACK on matvecs; NaN when it does not converge."""
+    op = scipy.sparse.linalg.LinearOperator(
+        (n, n), matvec=lambda v: iteration_matvec(update, true, v), dtype=np.float64
+    )
+    try:
+        vals = scipy.sparse.linalg.eigs(
+            op, k=1, which="LM", v0=v0, tol=1e-8, ncv=min(n - 1, 30), maxiter=20, return_eigenvectors=False
+        )
+        return float(np.max(np.abs(vals)))
+    except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
+        return math.nan

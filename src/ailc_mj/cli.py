@@ -1,22 +1,33 @@
 """The command line: ``ailc-mj run | presets``.
 
 Errors in the user's input print one line, ``ailc-mj: error: ...``, and exit with code 2.
+
+``ailc-mj run --resume DIR`` continues a run that was killed: the config comes from
+``DIR/summary.json``, the finished trials from ``DIR/trials/kNNN.npz``
+(:func:`ailc_mj.storage.load_history`), and the run goes on from the last finished trial
+with the same seed, so it ends as an uninterrupted run would.
+
+For tests of that, the environment variable ``AILC_MJ_TEST_PAUSE_AFTER=K`` makes a run
+sleep (for ``AILC_MJ_TEST_PAUSE_SECONDS``, default 600 s) once trial K is on disk, so a
+test can kill it at a known point. It changes no result.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from .config import PRESETS, ConfigError, ExperimentConfig, load_toml, preset_config, with_overrides
+from .config import PRESETS, ConfigError, ExperimentConfig, from_dict, load_toml, preset_config, with_overrides
 from .experiment import build
 from .loop import RunInfo, Solution, TrialRecord
 from .plant import PlantError
-from .storage import OutputDirError, RunWriter, prepare_output_dir
+from .storage import OutputDirError, RunWriter, load_history, load_summary, prepare_output_dir
 
 
 class UsageError(Exception):
@@ -58,35 +69,85 @@ def _fmt(v: float) -> str:
     return f"{v:>11.4e}" if math.isfinite(v) else f"{'nan' if math.isnan(v) else 'inf':>11}"
 
 
+class _PauseAfter:
+    """Test hook (see the module docstring): sleep once trial ``k`` has been recorded."""
+
+    def __init__(self, k: int, seconds: float) -> None:
+        self.k, self.seconds = k, seconds
+
+    def on_trial(self, r: TrialRecord) -> None:
+        if r.k == self.k:
+            print(f"paused after trial {r.k}", flush=True)
+            time.sleep(self.seconds)
+
+
+_FLAGS = (
+    ("lam", "controller.lam"),
+    ("iterations", "trial.iterations"),
+    ("mode", "controller.mode"),
+    ("zeta0", "controller.zeta0"),
+    ("omega_n0", "controller.omega_n0"),
+    ("noise_std", "plant.noise_std"),
+    ("seed", "trial.seed"),
+    ("input", "controller.initial_input"),
+)
+
+
 def _config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     if (args.preset is None) == (args.config is None):
         raise UsageError("give exactly one of --preset NAME or --config FILE")
     config = preset_config(args.preset) if args.preset else load_toml(args.config)
     overrides: dict[str, Any] = {}
-    for flag, key in (
-        ("lam", "controller.lam"),
-        ("iterations", "trial.iterations"),
-        ("mode", "controller.mode"),
-        ("zeta0", "controller.zeta0"),
-        ("omega_n0", "controller.omega_n0"),
-        ("noise_std", "plant.noise_std"),
-        ("seed", "trial.seed"),
-    ):
+    for flag, key in _FLAGS:
         value = getattr(args, flag)
         if value is not None:
-            overrides[key] = value
+            overrides[key] = str(Path(value).resolve()) if flag == "input" else value
     return with_overrides(config, overrides) if overrides else config
 
 
+def _test_hooks() -> list[Any]:
+    k = os.environ.get("AILC_MJ_TEST_PAUSE_AFTER")
+    if not k:
+        return []
+    return [_PauseAfter(int(k), float(os.environ.get("AILC_MJ_TEST_PAUSE_SECONDS", "600")))]
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    given = [f"--{f.replace('_', '-')}" for f, _ in _FLAGS if getattr(args, f) is not None]
+    given += [f for f, v in (("--preset", args.preset), ("--config", args.config), ("--out", args.out)) if v]
+    if given:
+        raise UsageError(f"--resume takes the config from the run; drop {', '.join(given)}")
+    out = Path(args.resume)
+    prepare_output_dir(out, resume=True)
+    summary = load_summary(out)
+    if summary.get("status") != "running":
+        raise UsageError(f"the run in {str(out)!r} already finished ({summary.get('status')}); nothing to resume")
+    config = from_dict(
+        summary["config"], name=summary["config"].get("name", "custom"), base_dir=summary.get("base_dir")
+    )
+    exp = build(config)
+    history = load_history(out)
+    rows = [r for r in summary.get("iterations", []) if r["k"] < len(history)]
+    observers: list[Any] = [RunWriter(out, config=summary["config"], base_dir=summary.get("base_dir"), rows=rows)]
+    if not args.quiet:
+        print(f"resuming {out} after trial {len(history) - 1}" if history else f"restarting {out}: no trial finished")
+        observers.append(TablePrinter())
+    sol = exp.run([*observers, *_test_hooks()], history=history)
+    print(f"wrote {out}/summary.json and {out}/trials.npz")
+    return 0 if sol.status.value != "plant_failed" else 1
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.resume is not None:
+        return cmd_resume(args)
     config = _config_from_args(args)
     out = Path(args.out) if args.out else Path("runs") / config.name
     exp = build(config)
     prepare_output_dir(out, force=args.force)
-    observers: list[Any] = [RunWriter(out, config=config.to_dict())]
+    observers: list[Any] = [RunWriter(out, config=config.to_dict(), base_dir=config.base_dir)]
     if not args.quiet:
         observers.append(TablePrinter())
-    sol = exp.run(observers)
+    sol = exp.run([*observers, *_test_hooks()])
     print(f"wrote {out}/summary.json and {out}/trials.npz")
     return 0 if sol.status.value != "plant_failed" else 1
 
@@ -111,6 +172,8 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--omega-n0", dest="omega_n0", type=float, help="initial estimate of omega_n, rad/s")
     run.add_argument("--noise-std", dest="noise_std", type=float, help="sensor noise standard deviation, m")
     run.add_argument("--seed", type=int, help="seed of the sensor noise")
+    run.add_argument("--input", help="a .npy file holding the initial input U_0 (N samples, N)")
+    run.add_argument("--resume", metavar="DIR", help="continue the killed run in DIR from its last finished trial")
     run.add_argument("--out", help="output directory (default runs/NAME)")
     run.add_argument("--force", action="store_true", help="write into a non-empty directory that is not a run")
     run.add_argument("--quiet", action="store_true", help="do not print the per-trial table")

@@ -24,7 +24,7 @@ from .model import DISCRETIZATIONS
 from .reference import REFERENCES
 
 MODES = ("ailc", "ilc")
-LAWS = ("inverse",)
+LAWS = ("inverse", "arimoto", "norm-optimal")
 IDENTIFY_FROM = ("last", "all")
 PLANT_KINDS = ("mujoco", "linear")
 DEFAULT_MODEL = "models/slider_spring_damper.xml"
@@ -66,6 +66,11 @@ class PlantConfig:
       mass: override of the moving mass, kg (None keeps the file's).
       noise_std: sensor-noise standard deviation, m (None: the MJCF sensor's ``noise``).
       x0: initial state (position m, velocity m/s) of every trial.
+      x0_std: standard deviations (m, m/s) of a random perturbation of ``x0``, drawn anew for
+        each trial from that trial's generator (``trial.seed``, trial index); (0, 0) keeps
+        every trial at ``x0``.
+      ctrlrange: actuator limits [lo, hi] in N overriding the MJCF motor's ``ctrlrange``
+        (None keeps the file's; the linear plant is unlimited unless this is set).
       timestep: override of the MJCF timestep, s (must divide trial.dt).
       integrator: "RK4" (default), "Euler", "implicit", "implicitfast" or "file".
       joint, actuator, sensor: names in the MJCF.
@@ -78,6 +83,8 @@ class PlantConfig:
     mass: float | None = None
     noise_std: float | None = None
     x0: tuple[float, float] = (0.0, 0.0)
+    x0_std: tuple[float, float] = (0.0, 0.0)
+    ctrlrange: tuple[float, float] | None = None
     timestep: float | None = None
     integrator: str = "RK4"
     joint: str = "slider"
@@ -96,6 +103,15 @@ class PlantConfig:
         if not all(math.isfinite(v) for v in x0):
             raise ConfigError(f"plant.x0 must be finite, got {list(self.x0)}")
         object.__setattr__(self, "x0", x0)
+        x0_std = _pair("plant.x0_std", self.x0_std)
+        if not all(math.isfinite(v) and v >= 0 for v in x0_std):
+            raise ConfigError(f"plant.x0_std must be two numbers >= 0 (m, m/s), got {list(self.x0_std)}")
+        object.__setattr__(self, "x0_std", x0_std)
+        if self.ctrlrange is not None:
+            lo, hi = _pair("plant.ctrlrange", self.ctrlrange)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ConfigError(f"plant.ctrlrange must be [lo, hi] in N with lo < hi, got [{lo}, {hi}]")
+            object.__setattr__(self, "ctrlrange", (lo, hi))
 
 
 @dataclass(frozen=True)
@@ -104,8 +120,19 @@ class ControllerConfig:
 
     Attributes:
       mode: "ailc" (identify after every trial) or "ilc" (keep the initial estimate).
-      law: the learning law; "inverse" is the paper's ``Gamma = (1 - lam) Ghat^-1``.
+      law: the learning law (:mod:`ailc_mj.laws`): "inverse" is the paper's
+        ``Gamma = (1 - lam) Ghat^-1``; "arimoto" the P-type ``Gamma = gain I``;
+        "norm-optimal" ``(Ghat^T Ghat + w I)^-1 Ghat^T`` with ``w = weight_input / weight_error``.
       lam: designed contraction factor, 0 <= lam < 1 (0 is deadbeat).
+      gain: P-type gain, N/m (law "arimoto"); None: ``(1 - lam) / h1hat`` of the initial
+        model, so that ``rho = lam`` for it.
+      weight_error, weight_input: norm-optimal weights on ``|e|^2`` (1/m^2) and on
+        ``|U_(k+1) - U_k|^2`` (1/N^2).
+      q_cutoff_hz: cutoff of the zero-phase Q-filter on the updated input, Hz (None: no
+        filter); must lie below the Nyquist frequency ``1 / (2 trial.dt)``.
+      q_order: Butterworth order of the one-way Q-filter.
+      initial_input: ``.npy`` file holding ``U_0`` (N,) in N (None: zeros); relative paths
+        are looked up in the working directory, then next to the TOML file.
       zeta0, omega_n0: the initial estimate ``Phat0``.
       mass: the known mass, kg (None: the plant's).
       discretization: "zoh" (exact, default) or "taylor" (eqs. 3-4, order taylor_order).
@@ -118,6 +145,12 @@ class ControllerConfig:
     mode: str = "ailc"
     law: str = "inverse"
     lam: float = 0.99
+    gain: float | None = None
+    weight_error: float = 1.0
+    weight_input: float = 1e-8
+    q_cutoff_hz: float | None = None
+    q_order: int = 2
+    initial_input: str | None = None
     zeta0: float = 5.0
     omega_n0: float = 5.0
     mass: float | None = None
@@ -136,6 +169,14 @@ class ControllerConfig:
         _choice("controller.identify_from", self.identify_from, IDENTIFY_FROM)
         if isinstance(self.lam, bool) or not isinstance(self.lam, (int, float)) or not (0.0 <= self.lam < 1.0):
             raise ConfigError(f"controller.lam must satisfy 0 <= lam < 1, got {self.lam!r}")
+        _positive("controller.gain", self.gain, allow_none=True)
+        _positive("controller.weight_error", self.weight_error)
+        _positive("controller.weight_input", self.weight_input)
+        _positive("controller.q_cutoff_hz", self.q_cutoff_hz, allow_none=True)
+        if isinstance(self.q_order, bool) or not isinstance(self.q_order, int) or not 1 <= self.q_order <= 8:
+            raise ConfigError(f"controller.q_order must be an integer in 1..8, got {self.q_order!r}")
+        if self.initial_input is not None and not isinstance(self.initial_input, str):
+            raise ConfigError(f"controller.initial_input must be a path to a .npy file, got {self.initial_input!r}")
         _positive("controller.zeta0", self.zeta0)
         _positive("controller.omega_n0", self.omega_n0)
         _positive("controller.mass", self.mass, allow_none=True)
@@ -210,6 +251,14 @@ class ExperimentConfig:
     trial: TrialConfig = field(default_factory=TrialConfig)
     name: str = "custom"
     base_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        q = self.controller.q_cutoff_hz
+        if q is not None and q >= 0.5 / self.trial.dt:
+            raise ConfigError(
+                f"controller.q_cutoff_hz = {q:g} Hz is not below the Nyquist frequency {0.5 / self.trial.dt:g} Hz "
+                f"of trial.dt = {self.trial.dt:g} s; choose a lower cutoff"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (JSON/TOML-able): the three sections and the name."""

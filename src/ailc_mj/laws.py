@@ -14,18 +14,36 @@ A law is a small frozen dataclass. ``law.prepare(model)`` does what the law prec
 the controller's current nominal model and returns a :class:`LawUpdate`, which computes the
 next input and exposes ``L`` (and ``Q``) as O(N) operators for the certificate. Nothing here
 forms an N x N matrix.
+
+Laws provided (all selectable by ``controller.law``):
+
+- :class:`InverseLaw` (``"inverse"``): the paper's ``L = (1 - lam) Ghat^-1`` (eq. 16).
+- :class:`ArimotoLaw` (``"arimoto"``): P-type, ``L = gamma I`` with a scalar gain ``gamma``
+  (N/m). ``M = I - gamma G`` is lower-triangular Toeplitz with diagonal ``1 - gamma h1``:
+  it converges asymptotically iff ``0 < gamma h1 < 2``, and monotonically (in the 2-norm)
+  only if ``|1 - gamma G(e^{jw})| < 1`` at all frequencies, which this relative-degree-two
+  plant (phase beyond -90 degrees) does not allow: expect large transient growth.
+- :class:`NormOptimalLaw` (``"norm-optimal"``): ``U_(k+1)`` minimizes the predicted
+  ``w_e |e_(k+1)|^2 + w_u |U_(k+1) - U_k|^2`` with ``e_(k+1) = e_k - Ghat (U_(k+1) - U_k)``,
+  i.e. ``L = (Ghat^T Ghat + w I)^-1 Ghat^T`` with ``w = w_u / w_e``. With an exact model
+  ``M = w (G^T G + w I)^-1`` is symmetric with eigenvalues in (0, 1): monotonic
+  convergence for every ``w > 0``. ``L e`` is computed exactly in O(N) by the finite-horizon
+  LQ tracking (Riccati) solution, never by forming ``G^T G``.
+- :class:`FilteredLaw`: any of these followed by the zero-phase Q-filter of
+  :mod:`ailc_mj.qfilter` (``controller.q_cutoff_hz``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from . import lifted
 from .model import Array, DiscreteModel
+from .qfilter import ZeroPhaseLowPass
 
 
 @runtime_checkable
@@ -120,6 +138,220 @@ class _InverseUpdate:
 
     def spectral_radius(self, true: DiscreteModel) -> float:
         return abs(1.0 - self.gain * true.first_markov / self.model.first_markov)
+
+
+@dataclass(frozen=True)
+class ArimotoLaw:
+    """P-type Arimoto ILC: ``U_(k+1) = U_k + gamma e_k`` (eq. 10 with ``Gamma = gamma I``).
+
+    Convergence: ``rho(I - gamma G) = |1 - gamma h1|`` (``h1 = C Theta``), so asymptotic
+    convergence needs ``0 < gamma h1 < 2``; ``gamma = (1 - lam) / h1`` gives ``rho = lam``.
+    The law ignores the model (only the certificate uses the true one), so in AILC mode it
+    behaves as plain ILC.
+
+    Attributes:
+      gain: ``gamma``, N/m, finite and positive.
+    """
+
+    gain: float
+    name: str = "arimoto"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.gain, bool) or not (
+            isinstance(self.gain, (int, float)) and math.isfinite(self.gain) and self.gain > 0
+        ):
+            raise ValueError(f"gain must be a positive number of N/m, got {self.gain!r}")
+
+    def prepare(self, model: DiscreteModel) -> _ArimotoUpdate:
+        return _ArimotoUpdate(gain=float(self.gain))
+
+
+@dataclass(frozen=True, eq=False)
+class _ArimotoUpdate:
+    gain: float
+
+    def __call__(self, u: Array, e: Array) -> Array:
+        return u + self.gain * e
+
+    def learn(self, v: Array) -> Array:
+        return self.gain * np.asarray(v, dtype=np.float64)
+
+    def learn_transpose(self, v: Array) -> Array:
+        return self.learn(v)
+
+    def filter(self, v: Array) -> Array:
+        return v
+
+    def filter_transpose(self, v: Array) -> Array:
+        return v
+
+    def spectral_radius(self, true: DiscreteModel) -> float:
+        return abs(1.0 - self.gain * true.first_markov)
+
+
+@dataclass(frozen=True)
+class NormOptimalLaw:
+    """Norm-optimal ILC (Amann, Owens and Rogers): ``L = (Ghat^T Ghat + w I)^-1 Ghat^T``.
+
+    ``U_(k+1) = U_k + dU`` where ``dU`` minimizes
+    ``w_e |e_k - Ghat dU|^2 + w_u |dU|^2`` (weights in 1/m^2 and 1/N^2; only their ratio
+    ``w = w_u / w_e`` matters). Convergence with an exact model: ``M = w (G^T G + w I)^-1``,
+    eigenvalues ``w / (sigma_i^2 + w)`` in (0, 1), so monotonic for every ``w > 0``; frequencies
+    where ``sigma_i^2 << w`` (near the sampling zero) are learned slowly, which is the
+    robustness the weight buys. With a wrong model, ``rho`` and ``sigma_max`` come from the
+    certificate.
+
+    Computation (exact, O(N n^3) with n = 2): ``dU`` is the finite-horizon LQ tracking
+    solution of ``x(i+1) = Phi x(i) + Theta dU(i)``, ``x(0) = 0``, cost
+    ``sum_(i=1..N) (e(i) - C x(i))^2 + w sum_(i=0..N-1) dU(i)^2``: a backward Riccati
+    recursion ``P_i = C^T C + Phi^T P_(i+1) Phi - d_i K_i^T K_i`` (``d_i = w + Theta^T P_(i+1)
+    Theta``, ``K_i = Theta^T P_(i+1) Phi / d_i``, ``P_N = C^T C``), which depends only on the
+    model (cached per N), a backward pass ``s_i = C^T e(i) + (Phi - Theta K_i)^T s_(i+1)`` and
+    a forward pass ``dU(i) = Theta^T s_(i+1) / d_i - K_i x(i)``. Since ``G`` is Toeplitz
+    (``J G J = G^T``), ``L^T = G (G^T G + w I)^-1 = J L J``: the transpose is the same solve
+    on the reversed vector.
+
+    Attributes:
+      weight_error: ``w_e`` > 0, 1/m^2.
+      weight_input: ``w_u`` > 0, 1/N^2.
+    """
+
+    weight_error: float = 1.0
+    weight_input: float = 1e-8
+    name: str = "norm-optimal"
+
+    def __post_init__(self) -> None:
+        for key in ("weight_error", "weight_input"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{key} must be a positive number, got {v!r}")
+
+    def prepare(self, model: DiscreteModel) -> _NormOptimalUpdate:
+        return _NormOptimalUpdate(model=model, w=float(self.weight_input) / float(self.weight_error))
+
+
+@dataclass(frozen=True, eq=False)
+class _NormOptimalUpdate:
+    model: DiscreteModel
+    w: float
+    _gains: dict[int, tuple[Array, Array, Array]] = field(default_factory=dict, repr=False)
+
+    def _riccati(self, n: int) -> tuple[Array, Array, Array]:
+        """Per step ``i = 0..n-1``: ``K_i`` (n x 2), ``Theta / d_i`` (n x 2), ``Phi - Theta K_i`` (n x 2 x 2)."""
+        if n in self._gains:
+            return self._gains[n]
+        phi, th, c = self.model.phi, self.model.theta, self.model.c
+        ctc = np.outer(c, c)
+        p = ctc.copy()
+        k_all = np.empty((n, 2))
+        g_all = np.empty((n, 2))
+        a_all = np.empty((n, 2, 2))
+        for i in range(n - 1, -1, -1):
+            pth = p @ th
+            d = self.w + th @ pth
+            k = (pth @ phi) / d
+            k_all[i] = k
+            g_all[i] = th / d
+            a_all[i] = phi - np.outer(th, k)
+            p = ctc + phi.T @ p @ phi - d * np.outer(k, k)
+            p = 0.5 * (p + p.T)
+        self._gains[n] = (k_all, g_all, a_all)
+        return self._gains[n]
+
+    def learn(self, v: Array) -> Array:
+        e = np.asarray(v, dtype=np.float64)
+        n = e.shape[0]
+        k_all, g_all, a_all = self._riccati(n)
+        c0, c1 = (float(x) for x in self.model.c)
+        # backward: s_(i+1) for i = 0..n-1; s_N = C^T e(N) (lifted index n-1)
+        s_next = np.empty((n, 2))
+        s0, s1 = c0 * e[n - 1], c1 * e[n - 1]
+        s_next[n - 1] = (s0, s1)
+        at = a_all.tolist()
+        for i in range(n - 1, 0, -1):
+            a = at[i]
+            s0, s1 = c0 * e[i - 1] + a[0][0] * s0 + a[1][0] * s1, c1 * e[i - 1] + a[0][1] * s0 + a[1][1] * s1
+            s_next[i - 1] = (s0, s1)
+        ff = np.einsum("ij,ij->i", g_all, s_next).tolist()
+        kk = k_all.tolist()
+        (p00, p01), (p10, p11) = self.model.phi.tolist()
+        t0, t1 = (float(x) for x in self.model.theta)
+        du = [0.0] * n
+        x0 = x1 = 0.0
+        for i in range(n):
+            ui = ff[i] - kk[i][0] * x0 - kk[i][1] * x1
+            du[i] = ui
+            x0, x1 = p00 * x0 + p01 * x1 + t0 * ui, p10 * x0 + p11 * x1 + t1 * ui
+        return np.array(du)
+
+    def learn_transpose(self, v: Array) -> Array:
+        return self.learn(np.asarray(v, dtype=np.float64)[::-1])[::-1]
+
+    def __call__(self, u: Array, e: Array) -> Array:
+        return u + self.learn(e)
+
+    def filter(self, v: Array) -> Array:
+        return v
+
+    def filter_transpose(self, v: Array) -> Array:
+        return v
+
+    def spectral_radius(self, true: DiscreteModel) -> float | None:
+        return None
+
+
+@dataclass(frozen=True)
+class FilteredLaw:
+    """Any law followed by the zero-phase Q-filter: ``U_(k+1) = Q (U_k + L e_k)``.
+
+    ``Q`` is :class:`ailc_mj.qfilter.ZeroPhaseLowPass` at ``cutoff_hz`` (Hz), designed at the
+    model's ``dt``. The iteration matrix becomes ``M = Q (I - L G)`` and its fixed point no
+    longer has zero error: the error above the cutoff is not learned. There is no closed
+    form for ``rho(M)``; the certificate computes it from ``M`` itself (with ``Q^T`` for
+    ``sigma_max``).
+
+    Attributes:
+      law: the inner law.
+      cutoff_hz: Q-filter cutoff, Hz, below the Nyquist frequency.
+      order: Butterworth order of the one-way filter.
+    """
+
+    law: LearningLaw
+    cutoff_hz: float
+    order: int = 2
+
+    @property
+    def name(self) -> str:
+        return f"{self.law.name}+q{self.cutoff_hz:g}Hz"
+
+    def prepare(self, model: DiscreteModel) -> _FilteredUpdate:
+        return _FilteredUpdate(
+            inner=self.law.prepare(model), q=ZeroPhaseLowPass(self.cutoff_hz, model.dt, order=self.order)
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class _FilteredUpdate:
+    inner: LawUpdate
+    q: ZeroPhaseLowPass
+
+    def __call__(self, u: Array, e: Array) -> Array:
+        return self.q.apply(self.inner(u, e))
+
+    def learn(self, v: Array) -> Array:
+        return self.inner.learn(v)
+
+    def learn_transpose(self, v: Array) -> Array:
+        return self.inner.learn_transpose(v)
+
+    def filter(self, v: Array) -> Array:
+        return self.q.apply(self.inner.filter(v))
+
+    def filter_transpose(self, v: Array) -> Array:
+        return self.inner.filter_transpose(self.q.apply_transpose(v))
+
+    def spectral_radius(self, true: DiscreteModel) -> float | None:
+        return None
 
 
 def next_input(update: LawUpdate, u: Array, e: Array) -> Array:

@@ -17,6 +17,18 @@ times the best so far, or is not finite, or the next input would not be finite (
 plant never receives it; the best input seen is kept); ``plant_failed`` when the plant
 cannot run a trial; else ``max_iterations`` after trial ``iterations``.
 
+Trial-to-trial variation: trial ``k`` starts from ``x0 + x0_std * n_k`` with ``n_k`` two
+standard normals drawn from ``trial_rng(seed, k)`` before the plant draws its sensor noise
+from the same generator (nothing is drawn when ``x0_std`` is zero, so noise streams do not
+depend on the feature being present). With ``x0_known`` the identification is given that
+drawn state (it was measured at the trial start); otherwise it estimates one per trial.
+
+Actuator limits: when the plant reports a ``ctrlrange``, every input the loop sends (the
+initial one included) is clipped to it, ``U_(k+1) = clip(Q (U_k + L e_k))``. Clipping to a
+box is non-expansive, so a contracting update still contracts (towards the best
+achievable input within the limits); the certificate describes the unclipped update.
+``TrialRecord.saturated`` counts the samples of ``U_k`` at (or beyond) a limit.
+
 Side effects (printing, files, rerun) hang off :class:`Observer` objects; the loop itself
 does no I/O.
 """
@@ -58,6 +70,7 @@ class Problem:
       family: the nominal model family (mass known).
       initial_estimate: ``Phat_0 = (zeta0, omega_n0)`` (2,).
       x0: initial state of every trial (position m, velocity m/s).
+      x0_std: standard deviations (m, m/s) of the random per-trial perturbation of ``x0``.
       discretization, taylor_order: how the controller discretizes its model.
     """
 
@@ -66,6 +79,7 @@ class Problem:
     family: SpringMassDamper
     initial_estimate: Array
     x0: Array = field(default_factory=lambda: np.zeros(2))
+    x0_std: Array = field(default_factory=lambda: np.zeros(2))
     discretization: Discretization = "zoh"
     taylor_order: int = 2
 
@@ -117,6 +131,7 @@ class TrialRecord:
       certificate: rho and sigma_max of ``I - Gamma_k G`` for the true plant.
       trial_seconds, controller_seconds: wall time of the plant trial and of the
         controller's work (identification, update, certificate).
+      x0: the initial state trial ``k`` started from (2,), (m, m/s).
     """
 
     k: int
@@ -137,6 +152,7 @@ class TrialRecord:
     certificate: Certificate
     trial_seconds: float
     controller_seconds: float
+    x0: Array = field(default_factory=lambda: np.zeros(2))
 
     def metrics(self) -> dict[str, float | int | str]:
         """The per-trial row of ``summary.json`` (plain floats)."""
@@ -253,6 +269,11 @@ def run_ailc(
         raise ValueError(f"initial input must have shape ({n},), got {u.shape}")
     if not np.all(np.isfinite(u)):
         raise ValueError("initial input contains non-finite values")
+    limits = plant.ctrlrange
+    if limits is not None:
+        u = np.clip(u, *limits)
+    x0_std = np.asarray(problem.x0_std, dtype=np.float64)
+    random_x0 = bool(np.any(x0_std > 0.0))
 
     # The certificate is for the plant as it is: the exact (ZOH) model of the true plant.
     true_model = None
@@ -272,14 +293,18 @@ def run_ailc(
         estimate = last.estimate.copy()
     data: list[TrialData] = []
     if options.identify_from == "all":
-        data = [TrialData(r.u, r.y, problem.x0 if options.x0_known else None) for r in records]
+        data = [TrialData(r.u, r.y, r.x0 if options.x0_known else None) for r in records]
 
     status: Status | None = None
     message = ""
     for k in range(len(records), options.iterations + 1):
         t0 = time.perf_counter()
+        rng = trial_rng(seed, k)
+        x0 = np.asarray(problem.x0, dtype=np.float64)
+        if random_x0:
+            x0 = x0 + x0_std * rng.standard_normal(2)
         try:
-            meas = plant.run_trial(u, x0=problem.x0, rng=trial_rng(seed, k))
+            meas = plant.run_trial(u, x0=x0, rng=rng)
         except PlantError as exc:
             status, message = Status.PLANT_FAILED, f"trial {k}: {exc}"
             break
@@ -294,7 +319,7 @@ def run_ailc(
         cert = Certificate(math.nan, math.nan)
         if not diverging:
             if options.adaptive:
-                trial = TrialData(u, meas.y, problem.x0 if options.x0_known else None)
+                trial = TrialData(u, meas.y, x0 if options.x0_known else None)
                 data = [*data, trial] if options.identify_from == "all" else [trial]
                 ident = identify(
                     data,
@@ -316,6 +341,8 @@ def run_ailc(
             if not np.all(np.isfinite(next_u)):
                 next_u = None
                 status, message = Status.DIVERGED, f"trial {k}: the next input is not finite; keeping the best input"
+            elif limits is not None:
+                next_u = np.clip(next_u, *limits)
         else:
             id_status = "skipped"
         t2 = time.perf_counter()
@@ -331,7 +358,7 @@ def run_ailc(
             rms_error=rms,
             max_error=float(np.max(np.abs(e))),
             input_peak=float(np.max(np.abs(u))),
-            saturated=meas.saturated,
+            saturated=max(meas.saturated, _at_limits(u, limits)),
             estimate=estimate.copy(),
             std_errors=np.asarray(std, dtype=float).copy(),
             id_status=id_status,
@@ -339,6 +366,7 @@ def run_ailc(
             certificate=cert,
             trial_seconds=t1 - t0,
             controller_seconds=t2 - t1,
+            x0=x0.copy(),
         )
         records.append(rec)
         for obs in observers:
@@ -371,6 +399,13 @@ def run_ailc(
     for obs in observers:
         _call(obs, "on_finish", sol)
     return sol
+
+
+def _at_limits(u: Array, limits: tuple[float, float] | None) -> int:
+    """Samples of ``u`` at or beyond the actuator limits (0 when unlimited)."""
+    if limits is None:
+        return 0
+    return int(np.count_nonzero((u <= limits[0]) | (u >= limits[1])))
 
 
 def _with_x0(opts: IdentificationOptions, estimate_x0: bool) -> IdentificationOptions:

@@ -71,6 +71,7 @@ class MujocoPlant:
       noise_std: override of the sensor's noise standard deviation, m.
       timestep: override of the MJCF timestep, s.
       integrator: "RK4" (default), "Euler", "implicit", "implicitfast", or "file".
+      ctrlrange: override of the actuator's limits (lo, hi) in N (None keeps the file's).
     """
 
     def __init__(
@@ -87,6 +88,7 @@ class MujocoPlant:
         noise_std: float | None = None,
         timestep: float | None = None,
         integrator: str = "RK4",
+        ctrlrange: tuple[float, float] | None = None,
     ) -> None:
         path = Path(path)
         if not path.is_file():
@@ -168,6 +170,12 @@ class MujocoPlant:
             )
         if noise_std is not None and not (math.isfinite(noise_std) and noise_std >= 0):
             raise PlantConfigError(f"plant.noise_std must be >= 0 m, got {noise_std}")
+        if ctrlrange is not None:
+            lo, hi = (float(v) for v in ctrlrange)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise PlantConfigError(f"plant.ctrlrange must be (lo, hi) in N with lo < hi, got ({lo}, {hi})")
+            model.actuator_ctrlrange[self._actuator] = (lo, hi)
+            model.actuator_ctrllimited[self._actuator] = 1
         self._noise_std = float(model.sensor_noise[self._sensor] if noise_std is None else noise_std)
         self._data = mujoco.MjData(model)
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

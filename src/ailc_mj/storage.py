@@ -9,6 +9,11 @@ Layout of a run directory::
 ``trials/kNNN.npz`` and ``summary.json`` are written (atomically: temp file, fsync, rename)
 as soon as trial NNN has finished, before the next trial starts; a run killed at any
 moment leaves every finished trial readable. ``trials.npz`` gathers them at the end.
+A killed run is continued (``ailc-mj run --resume DIR``) from :func:`load_history`: the
+records of the finished trials, rebuilt from ``trials/kNNN.npz`` (arrays, bit-exact) and
+the rows of ``summary.json`` (scalars; JSON floats round-trip exactly). Since trial ``k``'s
+randomness comes from its own generator and the controller's state is the stored
+``next_input``, estimate and data, the continued run equals an uninterrupted one.
 Rows of ``summary.json`` follow :mod:`ailc_mj.loop`: row k is trial k (input ``U_k``,
 error ``e_k``) with the estimate and certificate used to compute ``U_(k+1)``.
 """
@@ -24,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .certificate import Certificate
 from .loop import RunInfo, Solution, TrialRecord
 from .reference import output_times
 
@@ -98,10 +104,18 @@ def prepare_output_dir(path: Path, *, force: bool = False, resume: bool = False)
 class RunWriter:
     """Observer that keeps a run directory up to date, trial by trial."""
 
-    def __init__(self, out: Path, *, config: dict[str, Any]) -> None:
+    def __init__(
+        self,
+        out: Path,
+        *,
+        config: dict[str, Any],
+        base_dir: str | None = None,
+        rows: list[dict[str, Any]] | None = None,
+    ) -> None:
         self.out = Path(out)
         self.config = config
-        self.rows: list[dict[str, Any]] = []
+        self.base_dir = base_dir
+        self.rows: list[dict[str, Any]] = list(rows or [])
         self.header: dict[str, Any] = {}
 
     def on_start(self, info: RunInfo) -> None:
@@ -114,6 +128,7 @@ class RunWriter:
             "dt": p.dt,
             "samples": p.samples,
             "law": info.law.name,
+            "base_dir": self.base_dir,
         }
         (self.out / "trials").mkdir(parents=True, exist_ok=True)
         write_npz(self.out / "reference.npz", t=output_times(p.dt, p.samples), r=p.reference)
@@ -124,6 +139,7 @@ class RunWriter:
             arrays["next_input"] = rec.next_input
         arrays["estimate"] = rec.estimate
         arrays["std_errors"] = rec.std_errors
+        arrays["x0"] = rec.x0
         write_npz(self.out / "trials" / f"k{rec.k:03d}.npz", **arrays)
         self.rows = [r for r in self.rows if r["k"] < rec.k] + [rec.metrics()]
         write_json(self.out / SUMMARY, {**self.header, "status": "running", "message": "", "iterations": self.rows})
@@ -172,3 +188,48 @@ def load_trials(path: Path) -> dict[str, np.ndarray]:
     with np.load(path / "reference.npz") as z:
         out["t"], out["R"] = z["t"], z["r"]
     return out
+
+
+def _num(value: Any) -> float:
+    return math.nan if value is None else float(value)
+
+
+def load_history(path: Path) -> list[TrialRecord]:
+    """The finished trials of a run, as records the loop can continue after.
+
+    A trial counts as finished when both its ``trials/kNNN.npz`` and its summary row exist
+    (a kill between the two writes loses nothing: that trial is simply run again, with the
+    same randomness). The records stop at the first gap.
+    """
+    rows = {int(r["k"]): r for r in load_summary(path).get("iterations", [])}
+    records: list[TrialRecord] = []
+    k = 0
+    while k in rows and (path / "trials" / f"k{k:03d}.npz").is_file():
+        row = rows[k]
+        with np.load(path / "trials" / f"k{k:03d}.npz") as z:
+            a = {name: z[name] for name in z.files}
+        records.append(
+            TrialRecord(
+                k=k,
+                u=a["u"],
+                y=a["y"],
+                e=a["e"],
+                position=a["position"],
+                velocity=a["velocity"],
+                next_input=a.get("next_input"),
+                rms_error=_num(row["rms_error"]),
+                max_error=_num(row["max_error"]),
+                input_peak=_num(row["input_peak"]),
+                saturated=int(row["saturated"]),
+                estimate=a["estimate"],
+                std_errors=a["std_errors"],
+                id_status=str(row["id_status"]),
+                id_iterations=int(row["id_iterations"]),
+                certificate=Certificate(_num(row["spectral_radius"]), _num(row["sigma_max"])),
+                trial_seconds=_num(row["trial_seconds"]),
+                controller_seconds=_num(row["controller_seconds"]),
+                x0=a["x0"] if "x0" in a else np.zeros(2),
+            )
+        )
+        k += 1
+    return records
