@@ -310,7 +310,8 @@ def run_ailc(
             break
         t1 = time.perf_counter()
         e = problem.reference - meas.y
-        rms = float(np.sqrt(np.mean(e**2)))
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is caught as non-finite below
+            rms = float(np.sqrt(np.mean(e**2)))
         best = min([r.rms_error for r in records] + [rms])
         diverging = not math.isfinite(rms) or (bool(records) and rms > options.divergence_factor * best)
 
