@@ -25,9 +25,7 @@ HAT = FAMILY.discretize([0.13, 0.23], DT)  # a wrong model
 
 def _dense_q(q: ZeroPhaseLowPass, n: int) -> np.ndarray:
     """Q by scipy's own sosfiltfilt on the unit vectors (independent of ZeroPhaseLowPass.apply)."""
-    return np.stack(
-        [scipy.signal.sosfiltfilt(q.sos, c, padtype="odd", padlen=q.pad(n)) for c in np.eye(n)], axis=1
-    )
+    return np.stack([scipy.signal.sosfiltfilt(q.sos, c, padtype="odd", padlen=q.pad(n)) for c in np.eye(n)], axis=1)
 
 
 @pytest.mark.parametrize("n", [8, 60, 257])
