@@ -90,9 +90,7 @@ def test_sigkilled_run_resumes_to_the_uninterrupted_result(tmp_path: Path) -> No
 
 def test_resume_of_a_finished_run_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     toml = tmp_path / "exp.toml"
-    toml.write_text(
-        CONFIG.replace('preset = "paper-case1"', 'preset = "paper-case1"\n').replace("iterations = 7", "iterations = 1")
-    )
+    toml.write_text(CONFIG.replace("iterations = 7", "iterations = 1"))
     out = tmp_path / "done"
     assert main(["run", "--config", str(toml), "--out", str(out), "--quiet"]) == 0
     capsys.readouterr()
