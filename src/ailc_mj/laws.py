@@ -314,11 +314,13 @@ class FilteredLaw:
       law: the inner law.
       cutoff_hz: Q-filter cutoff, Hz, below the Nyquist frequency.
       order: Butterworth order of the one-way filter.
+      padding: edge treatment of the filter, "zero" or "odd" (:mod:`ailc_mj.qfilter`).
     """
 
     law: LearningLaw
     cutoff_hz: float
     order: int = 2
+    padding: str = "zero"
 
     @property
     def name(self) -> str:
@@ -326,7 +328,8 @@ class FilteredLaw:
 
     def prepare(self, model: DiscreteModel) -> _FilteredUpdate:
         return _FilteredUpdate(
-            inner=self.law.prepare(model), q=ZeroPhaseLowPass(self.cutoff_hz, model.dt, order=self.order)
+            inner=self.law.prepare(model),
+            q=ZeroPhaseLowPass(self.cutoff_hz, model.dt, order=self.order, padding=self.padding),
         )
 
 

@@ -7,7 +7,17 @@ Practical ILC therefore filters the updated input, ``U_(k+1) = Q (U_k + L e_k)``
 zero-phase low-pass ``Q``: learning is restricted to the band below the cutoff, where the
 model is trusted; above it the input is not learned (and the error there is not removed).
 
-What ``Q`` is, exactly. It is :func:`scipy.signal.sosfiltfilt` with ``padtype="odd"``:
+What ``Q`` is, exactly. Two edge treatments are offered (``padding``):
+
+``"zero"`` (default): forward then backward filtering from the zero state, i.e. the input
+is taken as zero before and after the trial, which is what the plant physically sees. Then
+``Q = J F J F = F^T F`` (``F`` the lower-triangular Toeplitz matrix of the causal filter,
+``J`` the reversal, ``F^T = J F J``): symmetric positive semi-definite with
+``||Q||_2 <= max |H| = 1``, so ``sigma_max(M) <= sigma_max(I - L G)`` and the filter never
+amplifies anything, at the edges included. The price: an input that must be large at the
+very first or last samples is attenuated there (use a reference consistent with ``x0``).
+
+``"odd"``: :func:`scipy.signal.sosfiltfilt` with ``padtype="odd"`` (scipy's default):
 
 1. extend ``v`` (N,) by ``p`` samples at each end by odd reflection about the end values,
    ``P v = [2 v_0 - v_p .. 2 v_0 - v_1, v, 2 v_(N-1) - v_(N-2) .. ]`` (keeps value and slope
@@ -18,7 +28,13 @@ What ``Q`` is, exactly. It is :func:`scipy.signal.sosfiltfilt` with ``padtype="o
 3. filter the result backward the same way, ``B = J A J`` (``J`` the reversal);
 4. keep the middle N samples, ``S``.
 
-So ``Q = S B A P``, a linear operator (every step is linear in ``v``), and its transpose,
+Measured on this plant (scripts/noise_study.py): with "odd" the extension turns the large
+Nyquist-frequency input that ``Ghat^-1`` builds from noise into a low-frequency pulse at the
+trial start (the reflection about a noisy end value), which excites the lightly damped
+plant for the whole trial; ``rho(Q)`` exceeds 1 (about 1.013 at N = 1000, 5 Hz) and
+``||Q||_2`` is about 1.5. Hence the default "zero".
+
+For "odd", ``Q = S B A P``, a linear operator (every step is linear in ``v``), and its transpose,
 which the convergence certificate needs for ``M^T``, is
 ``Q^T = P^T A^T B^T S^T`` with ``A^T w = F^T w + e_0 (g . w)`` and ``F^T = J F J``
 (``F`` is Toeplitz). All of it is O(N): no N x N matrix is formed. In the interior, away
@@ -41,6 +57,8 @@ from numpy.typing import ArrayLike
 
 from .model import Array
 
+PADDINGS: tuple[str, ...] = ("zero", "odd")
+
 
 @dataclass(frozen=True, eq=False)
 class ZeroPhaseLowPass:
@@ -50,13 +68,15 @@ class ZeroPhaseLowPass:
       cutoff_hz: cutoff frequency, Hz, ``0 < cutoff_hz < 1 / (2 dt)``.
       dt: sample period, s.
       order: Butterworth order of the one-way filter (>= 1); ``Q`` has twice the roll-off.
-      padlen: samples of odd extension at each end; None: scipy's default
+      padding: "zero" (``Q = F^T F``) or "odd" (scipy's sosfiltfilt); see the module docstring.
+      padlen: samples of odd extension at each end ("odd" only); None: scipy's default
         ``3 (2 sections + 1)``. Clipped to ``N - 1`` for short trials.
     """
 
     cutoff_hz: float
     dt: float
     order: int = 2
+    padding: str = "zero"
     padlen: int | None = None
     sos: Array = field(init=False, repr=False)
     _zi: Array = field(init=False, repr=False)
@@ -76,6 +96,8 @@ class ZeroPhaseLowPass:
             )
         if isinstance(self.order, bool) or not isinstance(self.order, int) or self.order < 1:
             raise ValueError(f"q_order must be an integer >= 1, got {self.order!r}")
+        if self.padding not in PADDINGS:
+            raise ValueError(f"q_padding must be one of {list(PADDINGS)}, got {self.padding!r}")
         if self.padlen is not None and (not isinstance(self.padlen, int) or self.padlen < 0):
             raise ValueError(f"padlen must be a non-negative integer or None, got {self.padlen!r}")
         sos = scipy.signal.butter(self.order, self.cutoff_hz, btype="low", output="sos", fs=1.0 / self.dt)
@@ -84,12 +106,16 @@ class ZeroPhaseLowPass:
 
     def pad(self, n: int) -> int:
         """Samples of extension used on a trial of ``n`` samples (scipy's rule, at most n - 1)."""
+        if self.padding == "zero":
+            return 0
         default = 3 * (2 * self.sos.shape[0] + 1)
         return min(default if self.padlen is None else self.padlen, n - 1)
 
     # --- the pieces of Q = S B A P and their transposes ------------------------------
     def _free(self, m: int) -> Array:
         """``g`` (m,): the filter's response to zero input from the initial state ``zi``."""
+        if self.padding == "zero":
+            return np.zeros(m)
         return scipy.signal.sosfilt(self.sos, np.zeros(m), zi=self._zi)[0]
 
     def _forward(self, x: Array, g: Array) -> Array:
@@ -119,7 +145,7 @@ class ZeroPhaseLowPass:
         return v
 
     def apply(self, v: ArrayLike) -> Array:
-        """``Q v`` (N,); equal to ``scipy.signal.sosfiltfilt(sos, v, padtype="odd", padlen=pad(N))``."""
+        """``Q v`` (N,). With "odd": ``scipy.signal.sosfiltfilt(sos, v, padtype="odd", padlen=pad(N))``."""
         v = np.asarray(v, dtype=np.float64)
         n = v.shape[0]
         p = self.pad(n)
