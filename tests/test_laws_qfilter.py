@@ -24,14 +24,24 @@ HAT = FAMILY.discretize([0.13, 0.23], DT)  # a wrong model
 
 
 def _dense_q(q: ZeroPhaseLowPass, n: int) -> np.ndarray:
-    """Q by scipy's own sosfiltfilt on the unit vectors (independent of ZeroPhaseLowPass.apply)."""
-    return np.stack([scipy.signal.sosfiltfilt(q.sos, c, padtype="odd", padlen=q.pad(n)) for c in np.eye(n)], axis=1)
+    """Dense Q built independently of ZeroPhaseLowPass.apply.
+
+    "odd": scipy's own sosfiltfilt on the unit vectors; "zero": ``F^T F`` with ``F`` the
+    Toeplitz matrix of the impulse response (transfer-function form, lfilter).
+    """
+    if q.padding == "odd":
+        return np.stack([scipy.signal.sosfiltfilt(q.sos, c, padtype="odd", padlen=q.pad(n)) for c in np.eye(n)], axis=1)
+    b, a = scipy.signal.sos2tf(q.sos)
+    impulse = np.zeros(n)
+    impulse[0] = 1.0
+    f = scipy.linalg.toeplitz(scipy.signal.lfilter(b, a, impulse), np.zeros(n))
+    return f.T @ f
 
 
 @pytest.mark.parametrize("n", [8, 60, 257])
 @pytest.mark.parametrize("order", [1, 2, 4])
 def test_qfilter_matches_sosfiltfilt_and_its_transpose(n: int, order: int) -> None:
-    q = ZeroPhaseLowPass(2.0, DT, order=order)
+    q = ZeroPhaseLowPass(2.0, DT, order=order, padding="odd")
     v = np.random.default_rng(n).standard_normal(n)
     ref = scipy.signal.sosfiltfilt(q.sos, v, padtype="odd", padlen=q.pad(n))
     # rounding of a few cascaded IIR passes: 1e-12 relative is ample
@@ -39,6 +49,19 @@ def test_qfilter_matches_sosfiltfilt_and_its_transpose(n: int, order: int) -> No
     dense = _dense_q(q, n)
     qt = np.stack([q.apply_transpose(c) for c in np.eye(n)], axis=1)
     np.testing.assert_allclose(qt, dense.T, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [8, 60, 257])
+def test_zero_padded_qfilter_is_ftf_symmetric_and_non_expansive(n: int) -> None:
+    q = ZeroPhaseLowPass(2.0, DT, order=2)
+    assert q.padding == "zero"
+    dense = np.stack([q.apply(c) for c in np.eye(n)], axis=1)
+    np.testing.assert_allclose(dense, _dense_q(q, n), atol=1e-12)
+    qt = np.stack([q.apply_transpose(c) for c in np.eye(n)], axis=1)
+    np.testing.assert_allclose(qt, dense.T, atol=1e-12)
+    np.testing.assert_allclose(dense, dense.T, atol=1e-12)
+    eig = np.linalg.eigvalsh(0.5 * (dense + dense.T))
+    assert eig.min() > -1e-12 and eig.max() <= 1.0 + 1e-12  # PSD, ||Q|| <= max|H| = 1
 
 
 def test_qfilter_interior_gain_is_squared_magnitude() -> None:
@@ -67,11 +90,12 @@ def test_qfilter_does_not_mutate_and_rejects_bad_cutoff() -> None:
         ZeroPhaseLowPass(1.0, 0.1, order=0)
 
 
+@pytest.mark.parametrize("padding", ["zero", "odd"])
 @pytest.mark.parametrize("n", [40, 120])
-def test_filtered_inverse_certificate_vs_dense(n: int) -> None:
-    law = FilteredLaw(InverseLaw(lam=0.5), cutoff_hz=2.0)
+def test_filtered_inverse_certificate_vs_dense(n: int, padding: str) -> None:
+    law = FilteredLaw(InverseLaw(lam=0.5), cutoff_hz=2.0, padding=padding)
     up = law.prepare(HAT)
-    q = _dense_q(ZeroPhaseLowPass(2.0, DT), n)
+    q = _dense_q(ZeroPhaseLowPass(2.0, DT, padding=padding), n)
     g = lifted.lifted_matrix(TRUE, n)
     ghat = lifted.lifted_matrix(HAT, n)
     m_ref = q @ (np.eye(n) - 0.5 * np.linalg.solve(ghat, g))

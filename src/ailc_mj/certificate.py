@@ -125,7 +125,7 @@ def _arnoldi_radius(update: LawUpdate, true: DiscreteModel, n: int, v0: Array) -
     )
     try:
         vals = scipy.sparse.linalg.eigs(
-            op, k=1, which="LM", v0=v0, tol=1e-8, ncv=min(n - 1, 30), maxiter=20, return_eigenvectors=False
+            op, k=1, which="LM", v0=v0, tol=1e-8, ncv=min(n - 1, 30), maxiter=50, return_eigenvectors=False
         )
         return float(np.max(np.abs(vals)))
     except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
