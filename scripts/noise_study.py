@@ -11,7 +11,8 @@ For each reference and each Q-filter setting it reports, per trial, the measured
 
 - with the Q-filter the error RMS settles within 3 sigma (mean of trials 20..29), and the
   input stays bounded (peak over trials 20..29 at most 10 % above that of trials 10..19);
-- without it, what happens (Ghat^-1 amplifies the noise near the sampling zero at z = -1).
+- without it, what happens (Ghat^-1 amplifies the noise near the sampling zero at z = -1);
+- for contrast, the norm-optimal law (weight_input / weight_error = 1e-6), unfiltered.
 
 Writes ``OUT/noise_study.csv`` (per trial), ``OUT/noise_study.md`` and ``OUT/noise_study.png``.
 Usage::
@@ -33,17 +34,20 @@ from ailc_mj.experiment import build
 
 SIGMA = 1e-4
 TRIALS = 30
+NORM_OPTIMAL_WEIGHT = 1e-6  # w_u / w_e, with w_e = 1: N^-2 per m^-2
 
 
 PADDING = "zero"
 
 
-def one(job: tuple[str, float | None, str]) -> dict[str, object]:
-    ref, cutoff, padding = job
+def one(job: tuple[str, str, float | None, str]) -> dict[str, object]:
+    ref, law, cutoff, padding = job
     cfg = with_overrides(
         preset_config("paper-case1"),
         {
             "controller.lam": 0.5,
+            "controller.law": law,
+            "controller.weight_input": NORM_OPTIMAL_WEIGHT,
             "controller.identify_from": "all",
             "controller.q_cutoff_hz": cutoff,
             "controller.q_padding": padding,
@@ -59,6 +63,7 @@ def one(job: tuple[str, float | None, str]) -> dict[str, object]:
     rows = [
         {
             "reference": ref,
+            "law": law,
             "q_cutoff_hz": "none" if cutoff is None else cutoff,
             "k": rec.k,
             "rms_error": rec.rms_error,
@@ -87,9 +92,10 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cutoffs = [None if c == "none" else float(c) for c in args.cutoffs.split(",")]
-    jobs = [(ref, c) for ref in args.references.split(",") for c in cutoffs]
+    jobs = [(ref, "inverse", c) for ref in args.references.split(",") for c in cutoffs]
+    jobs += [(ref, "norm-optimal", None) for ref in args.references.split(",")]
     with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(one, [(r, c, PADDING) for r, c in jobs]))
+        results = list(pool.map(one, [(r, law, c, PADDING) for r, law, c in jobs]))
     rows = [row for res in results for row in res["rows"]]
     with (out / "noise_study.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -99,12 +105,12 @@ def main() -> None:
         f"# Noise study (MuJoCo, sigma = {SIGMA:g} m, lambda = 0.5, Phat0 = [5, 5], identify_from = all, "
         f"{TRIALS} trials, Q-filter Butterworth order 2, padding {PADDING})",
         "",
-        "| reference | Q cutoff Hz | status | trials | mean rms(R-Y) k=20..29 / sigma | "
+        "| reference | law | Q cutoff Hz | status | trials | mean rms(R-Y) k=20..29 / sigma | "
         "mean rms(R-x) k=20..29 [m] | input peak k=10..19 [N] | input peak k=20..29 [N] | "
         "input rms last [N] | within 3 sigma | input bounded |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (ref, c), res in zip(jobs, results, strict=True):
+    for (ref, law, c), res in zip(jobs, results, strict=True):
         rr = res["rows"]
         late = [x for x in rr if x["k"] >= 20]
         mid = [x for x in rr if 10 <= x["k"] < 20]
@@ -115,12 +121,12 @@ def main() -> None:
         ok_err = bool(late) and rms_late <= 3 * SIGMA
         ok_in = bool(late) and pk_late <= 1.1 * pk_mid
         lines.append(
-            f"| {ref} | {'none' if c is None else c} | {res['status']} | {len(rr)} | {rms_late / SIGMA:.3g} | "
+            f"| {ref} | {law} | {'none' if c is None else c} | {res['status']} | {len(rr)} | {rms_late / SIGMA:.3g} | "
             f"{trk_late:.3g} | {pk_mid:.4g} | {pk_late:.4g} | {rr[-1]['input_rms']:.4g} | {ok_err} | {ok_in} |"
         )
     lines.append("")
-    for (ref, c), res in zip(jobs, results, strict=True):
-        lines.append(f"- {ref}, Q {c}: {res['status']}: {res['message']}")
+    for (ref, law, c), res in zip(jobs, results, strict=True):
+        lines.append(f"- {ref}, {law}, Q {c}: {res['status']}: {res['message']}")
     (out / "noise_study.md").write_text("\n".join(lines) + "\n")
 
     import matplotlib
@@ -129,9 +135,13 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for ref, c in jobs:
-        sel = [x for x in rows if x["reference"] == ref and x["q_cutoff_hz"] == ("none" if c is None else c)]
-        lab = f"{ref}, Q {'none' if c is None else f'{c:g} Hz'}"
+    for ref, law, c in jobs:
+        sel = [
+            x
+            for x in rows
+            if x["reference"] == ref and x["law"] == law and x["q_cutoff_hz"] == ("none" if c is None else c)
+        ]
+        lab = f"{ref}, {law}, Q {'none' if c is None else f'{c:g} Hz'}"
         axes[0].semilogy([x["k"] for x in sel], [x["rms_error"] for x in sel], marker=".", label=lab)
         axes[1].semilogy([x["k"] for x in sel], [x["input_peak"] for x in sel], marker=".", label=lab)
     axes[0].axhline(SIGMA, color="k", ls=":", label="noise floor sigma")

@@ -169,3 +169,30 @@ def test_arimoto_runs_in_the_loop_with_its_closed_form_radius() -> None:
     assert r0.sigma_max > 10.0
     # transient growth: the error grows before it could converge, as the certificate warns
     assert sol.rms[1] > sol.rms[0]
+
+
+def _noise_only(law, trials: int = 8):
+    """ILC with the exact model on a zero reference: only the sensor noise drives the input."""
+    family = SpringMassDamper(1.0)
+    plant = LinearPlant(family.discretize(TRUTH, 0.01), noise_std=1e-4)
+    problem = Problem(reference=np.zeros(500), dt=0.01, family=family, initial_estimate=TRUTH)
+    options = LoopOptions(iterations=trials, adaptive=False, tolerance=0.0, divergence_factor=1e12)
+    return run_ailc(problem, law, plant, options=options, seed=5)
+
+
+def test_q_filter_keeps_the_noise_out_of_the_input() -> None:
+    from ailc_mj.laws import FilteredLaw, NormOptimalLaw
+
+    plain = _noise_only(InverseLaw(0.5))
+    filtered = _noise_only(FilteredLaw(InverseLaw(0.5), cutoff_hz=5.0))
+    norm_opt = _noise_only(NormOptimalLaw(weight_input=1e-6))
+    peak = {
+        name: max(r.input_peak for r in s.records)
+        for name, s in (("plain", plain), ("filtered", filtered), ("norm", norm_opt))
+    }
+    # Ghat^-1 turns 1e-4 m of noise into inputs of tens of N at the Nyquist frequency
+    assert peak["plain"] > 10.0
+    assert peak["filtered"] < 0.05 * peak["plain"]
+    # the norm-optimal law does not invert the sampling zero: error at the noise floor
+    assert np.all(norm_opt.rms[1:] < 1.5e-4)
+    assert peak["norm"] < 1.0

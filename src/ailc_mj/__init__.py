@@ -4,7 +4,8 @@ The public surface, re-exported from one module per concept:
 
 - :mod:`ailc_mj.model`: the nominal model, its discretization and sensitivities;
 - :mod:`ailc_mj.lifted`: the lifted trial description and the one array convention;
-- :mod:`ailc_mj.laws`: learning laws; :mod:`ailc_mj.certificate`: their convergence;
+- :mod:`ailc_mj.laws`: learning laws; :mod:`ailc_mj.qfilter`: the zero-phase Q-filter;
+  :mod:`ailc_mj.certificate`: their convergence;
 - :mod:`ailc_mj.identification`: output-error identification;
 - :mod:`ailc_mj.plant` (protocol, linear plant) and :mod:`ailc_mj.mujoco_plant`;
 - :mod:`ailc_mj.loop`: the AILC loop; :mod:`ailc_mj.config`: configs and presets;
@@ -25,7 +26,10 @@ from .identification import Identification as Identification
 from .identification import IdentificationOptions as IdentificationOptions
 from .identification import TrialData as TrialData
 from .identification import identify as identify
+from .laws import ArimotoLaw as ArimotoLaw
+from .laws import FilteredLaw as FilteredLaw
 from .laws import InverseLaw as InverseLaw
+from .laws import NormOptimalLaw as NormOptimalLaw
 from .loop import LoopOptions as LoopOptions
 from .loop import Problem as Problem
 from .loop import Solution as Solution
@@ -38,5 +42,6 @@ from .plant import LinearPlant as LinearPlant
 from .plant import Measurement as Measurement
 from .plant import Plant as Plant
 from .plant import PlantError as PlantError
+from .qfilter import ZeroPhaseLowPass as ZeroPhaseLowPass
 
 __version__ = "0.1.0"

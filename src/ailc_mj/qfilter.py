@@ -34,6 +34,16 @@ trial start (the reflection about a noisy end value), which excites the lightly 
 plant for the whole trial; ``rho(Q)`` exceeds 1 (about 1.013 at N = 1000, 5 Hz) and
 ``||Q||_2`` is about 1.5. Hence the default "zero".
 
+A limit that no edge treatment removed (measured, scripts/noise_study.py): with sensor noise,
+``Ghat^-1 e`` contains a Nyquist-frequency component whose envelope is a random walk
+(the inverse system's pole is the sampling zero, -0.99987 at dt = 0.01 s), starting
+abruptly at the first sample. Filtering that abrupt start leaves a small low-frequency
+pulse at the trial start (about 0.1 N at a 10 Hz cutoff), and this plant's gain near its
+0.2 rad/s resonance (about 125 m/N) turns it into a tracking error of about 1e-3 m over the
+whole trial, new every trial. The Q-filter keeps the input bounded, but the error does
+not reach the noise floor; the norm-optimal law, which does not invert the sampling zero,
+does (see the noise study).
+
 For "odd", ``Q = S B A P``, a linear operator (every step is linear in ``v``), and its transpose,
 which the convergence certificate needs for ``M^T``, is
 ``Q^T = P^T A^T B^T S^T`` with ``A^T w = F^T w + e_0 (g . w)`` and ``F^T = J F J``
