@@ -102,10 +102,13 @@ def heat_maps(rows: list[dict[str, object]], grids: list[str], axis: np.ndarray,
                 txt = "x" if np.isnan(ailc[i, j]) else f"{int(ailc[i, j])}"
                 ax.text(j, i, txt, ha="center", va="center", color="white", fontsize=7)
         fig.colorbar(im, ax=ax, label="trial at which RMS < 1e-6 m")
-        ax.set_title(f"AILC, lambda = {LAM}, {grid} grid: convergence trial (x: not within {TRIALS})")
+        ax.set_title(f"AILC, lambda = {LAM}, {grid} grid\nconvergence trial (x: not within {TRIALS})", fontsize=10)
         ax = axes[gi, 1]
         ax.imshow(ilc, origin="lower", cmap=cmap_status, vmin=-0.5, vmax=3.5, extent=extent)
-        ax.set_title(f"fixed-parameter ILC, {grid} grid: green conv., amber max it., red diverged, purple plant failed")
+        ax.set_title(
+            f"fixed-parameter ILC, {grid} grid\ngreen converged, amber max iterations, red diverged (guard)",
+            fontsize=10,
+        )
         for a in axes[gi]:
             a.set_xticks(range(len(axis)), labels, rotation=60, fontsize=7)
             a.set_yticks(range(len(axis)), labels, fontsize=7)
@@ -126,7 +129,14 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--grids", default="paper,fine")
     ap.add_argument("--size", type=int, default=10, help="points per axis")
+    ap.add_argument("--replot", action="store_true", help="only redraw the heat map from OUT/robustness_map.csv")
     args = ap.parse_args()
+    if args.replot:
+        with (Path(args.out) / "robustness_map.csv").open() as fh:
+            rows = [{**r, "converged_at": int(r["converged_at"])} for r in csv.DictReader(fh)]
+        grids = list(dict.fromkeys(str(r["grid"]) for r in rows))
+        heat_maps(rows, grids, np.logspace(-2, 1, args.size), Path(args.out) / "robustness_map.png")
+        return
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     grids = args.grids.split(",")
