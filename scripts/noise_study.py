@@ -31,6 +31,7 @@ import numpy as np
 
 from ailc_mj.config import preset_config, with_overrides
 from ailc_mj.experiment import build
+from ailc_mj.loop import run_ailc
 
 SIGMA = 1e-4
 TRIALS = 30
@@ -58,7 +59,11 @@ def one(job: tuple[str, str, float | None, str]) -> dict[str, object]:
             "trial.seed": 1,
         },
     )
-    sol = build(cfg).run()
+    exp = build(cfg)
+    # The certificate of the norm-optimal law needs many O(N) Riccati solves per trial
+    # (its M has eigenvalues clustered near 1): skip it there, it is not what is studied.
+    truth = None if law == "norm-optimal" else exp.true_params
+    sol = run_ailc(exp.problem, exp.law, exp.plant, options=exp.options, seed=cfg.trial.seed, true_params=truth)
     r = sol.info.problem.reference
     rows = [
         {

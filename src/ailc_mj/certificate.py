@@ -20,6 +20,11 @@ eigenvalue modulus of M, from the dense M up to ``dense_limit`` and from ARPACK'
 Arnoldi iteration on matvecs above it (NaN if it does not converge). M is far from normal
 for a wrong model, so its eigenvalues are sensitive to rounding; sigma_max is the robust
 figure and rho the asymptotic one, as above.
+
+Cost: the iterations are capped (40 Lanczos and 50 Arnoldi restarts) so that a trial's
+certificate stays within seconds at N = 1000; when they do not converge (clustered
+eigenvalues, as for the norm-optimal law, whose M has eigenvalues near 1) the figure is
+reported as NaN rather than as an unconverged estimate.
 """
 
 from __future__ import annotations
@@ -106,7 +111,7 @@ def certify(
         v0 = np.random.default_rng(0).standard_normal(n)
         try:
             top = scipy.sparse.linalg.eigsh(
-                op, k=1, which="LA", v0=v0, tol=rtol, ncv=min(n, 24), maxiter=200, return_eigenvectors=False
+                op, k=1, which="LA", v0=v0, tol=rtol, ncv=min(n, 24), maxiter=40, return_eigenvectors=False
             )
             sigma = math.sqrt(max(float(top[0]), 0.0))
         except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
