@@ -12,6 +12,7 @@ For each reference and each Q-filter setting it reports, per trial, the measured
 - with the Q-filter the error RMS settles within 3 sigma (mean of trials 20..29), and the
   input stays bounded (peak over trials 20..29 at most 10 % above that of trials 10..19);
 - without it, what happens (Ghat^-1 amplifies the noise near the sampling zero at z = -1);
+- the filter on the error instead (``U_(k+1) = U_k + L Q e_k``, ``controller.q_on = "error"``);
 - for contrast, the norm-optimal law (weight_input / weight_error = 1e-6), unfiltered.
 
 Writes ``OUT/noise_study.csv`` (per trial), ``OUT/noise_study.md`` and ``OUT/noise_study.png``.
@@ -41,8 +42,8 @@ NORM_OPTIMAL_WEIGHT = 1e-6  # w_u / w_e, with w_e = 1: N^-2 per m^-2
 PADDING = "zero"
 
 
-def one(job: tuple[str, str, float | None, str]) -> dict[str, object]:
-    ref, law, cutoff, padding = job
+def one(job: tuple[str, str, float | None, str, str]) -> dict[str, object]:
+    ref, law, cutoff, padding, q_on = job
     cfg = with_overrides(
         preset_config("paper-case1"),
         {
@@ -52,6 +53,7 @@ def one(job: tuple[str, str, float | None, str]) -> dict[str, object]:
             "controller.identify_from": "all",
             "controller.q_cutoff_hz": cutoff,
             "controller.q_padding": padding,
+            "controller.q_on": q_on,
             "plant.noise_std": SIGMA,
             "trial.reference": ref,
             "trial.iterations": TRIALS - 1,
@@ -70,6 +72,7 @@ def one(job: tuple[str, str, float | None, str]) -> dict[str, object]:
             "reference": ref,
             "law": law,
             "q_cutoff_hz": "none" if cutoff is None else cutoff,
+            "q_on": q_on if cutoff is not None else "",
             "k": rec.k,
             "rms_error": rec.rms_error,
             "rms_tracking": float(np.sqrt(np.mean((r - rec.position) ** 2))),
@@ -87,7 +90,7 @@ def one(job: tuple[str, str, float | None, str]) -> dict[str, object]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/noise")
-    ap.add_argument("--cutoffs", default="none,5,2", help="Q-filter cutoffs in Hz; 'none' for no filter")
+    ap.add_argument("--cutoffs", default="none,5,10,20", help="Q-filter cutoffs in Hz; 'none' for no filter")
     ap.add_argument("--references", default="paper-soft,paper")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--padding", default="zero", choices=["zero", "odd"])
@@ -97,10 +100,12 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cutoffs = [None if c == "none" else float(c) for c in args.cutoffs.split(",")]
-    jobs = [(ref, "inverse", c) for ref in args.references.split(",") for c in cutoffs]
-    jobs += [(ref, "norm-optimal", None) for ref in args.references.split(",")]
+    refs = args.references.split(",")
+    jobs = [(ref, "inverse", None, "input") for ref in refs]
+    jobs += [(ref, "inverse", c, on) for ref in refs for on in ("input", "error") for c in cutoffs if c is not None]
+    jobs += [(ref, "norm-optimal", None, "input") for ref in refs]
     with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(one, [(r, law, c, PADDING) for r, law, c in jobs]))
+        results = list(pool.map(one, [(r, law, c, PADDING, on) for r, law, c, on in jobs]))
     rows = [row for res in results for row in res["rows"]]
     with (out / "noise_study.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -110,12 +115,12 @@ def main() -> None:
         f"# Noise study (MuJoCo, sigma = {SIGMA:g} m, lambda = 0.5, Phat0 = [5, 5], identify_from = all, "
         f"{TRIALS} trials, Q-filter Butterworth order 2, padding {PADDING})",
         "",
-        "| reference | law | Q cutoff Hz | status | trials | mean rms(R-Y) k=20..29 / sigma | "
+        "| reference | law | Q cutoff Hz | Q on | status | trials | mean rms(R-Y) k=20..29 / sigma | "
         "mean rms(R-x) k=20..29 [m] | input peak k=10..19 [N] | input peak k=20..29 [N] | "
         "input rms last [N] | within 3 sigma | input bounded |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (ref, law, c), res in zip(jobs, results, strict=True):
+    for (ref, law, c, on), res in zip(jobs, results, strict=True):
         rr = res["rows"]
         late = [x for x in rr if x["k"] >= 20]
         mid = [x for x in rr if 10 <= x["k"] < 20]
@@ -126,12 +131,12 @@ def main() -> None:
         ok_err = bool(late) and rms_late <= 3 * SIGMA
         ok_in = bool(late) and pk_late <= 1.1 * pk_mid
         lines.append(
-            f"| {ref} | {law} | {'none' if c is None else c} | {res['status']} | {len(rr)} | {rms_late / SIGMA:.3g} | "
+            f"| {ref} | {law} | {'none' if c is None else c} | {on if c is not None else ''} | {res['status']} | {len(rr)} | {rms_late / SIGMA:.3g} | "
             f"{trk_late:.3g} | {pk_mid:.4g} | {pk_late:.4g} | {rr[-1]['input_rms']:.4g} | {ok_err} | {ok_in} |"
         )
     lines.append("")
-    for (ref, law, c), res in zip(jobs, results, strict=True):
-        lines.append(f"- {ref}, {law}, Q {c}: {res['status']}: {res['message']}")
+    for (ref, law, c, on), res in zip(jobs, results, strict=True):
+        lines.append(f"- {ref}, {law}, Q {c} on {on}: {res['status']}: {res['message']}")
     (out / "noise_study.md").write_text("\n".join(lines) + "\n")
 
     import matplotlib
@@ -140,13 +145,18 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for ref, law, c in jobs:
+    for ref, law, c, on in jobs:
+        if ref != refs[0]:
+            continue  # one reference per plot keeps it readable; the CSV has all
         sel = [
             x
             for x in rows
-            if x["reference"] == ref and x["law"] == law and x["q_cutoff_hz"] == ("none" if c is None else c)
+            if x["reference"] == ref
+            and x["law"] == law
+            and x["q_cutoff_hz"] == ("none" if c is None else c)
+            and x["q_on"] == (on if c is not None else "")
         ]
-        lab = f"{ref}, {law}, Q {'none' if c is None else f'{c:g} Hz'}"
+        lab = f"{law}, Q {'none' if c is None else f'{c:g} Hz on {on}'}"
         axes[0].semilogy([x["k"] for x in sel], [x["rms_error"] for x in sel], marker=".", label=lab)
         axes[1].semilogy([x["k"] for x in sel], [x["input_peak"] for x in sel], marker=".", label=lab)
     axes[0].axhline(SIGMA, color="k", ls=":", label="noise floor sigma")

@@ -170,3 +170,20 @@ def test_norm_optimal_exact_model_is_monotonic_with_known_eigenvalues() -> None:
 def test_norm_optimal_rejects_bad_weights() -> None:
     with pytest.raises(ValueError, match="weight_input must be a positive number, got 0"):
         NormOptimalLaw(weight_input=0.0)
+
+
+@pytest.mark.parametrize("n", [40, 120])
+def test_error_filtered_inverse_certificate_vs_dense(n: int) -> None:
+    """Q on the error: ``M = I - (1 - lam) Ghat^-1 Q G``."""
+    up = FilteredLaw(InverseLaw(lam=0.5), cutoff_hz=2.0, on="error").prepare(HAT)
+    q = _dense_q(ZeroPhaseLowPass(2.0, DT), n)
+    g = lifted.lifted_matrix(TRUE, n)
+    ghat = lifted.lifted_matrix(HAT, n)
+    m_ref = np.eye(n) - 0.5 * np.linalg.solve(ghat, q @ g)
+    sigma_ref = np.linalg.norm(m_ref, 2)
+    assert certify(up, TRUE, n).sigma_max == pytest.approx(sigma_ref, rel=1e-8)
+    assert certify(up, TRUE, n, dense_limit=0).sigma_max == pytest.approx(sigma_ref, rel=1e-5)
+    rng = np.random.default_rng(8)
+    u, e = rng.standard_normal(n), rng.standard_normal(n)
+    ref = u + 0.5 * np.linalg.solve(ghat, q @ e)
+    np.testing.assert_allclose(up(u, e), ref, atol=1e-9 * np.max(np.abs(ref)))

@@ -133,6 +133,8 @@ class ControllerConfig:
       q_order: Butterworth order of the one-way Q-filter.
       q_padding: Q-filter edge treatment: "zero" (``Q = F^T F``, norm <= 1; default) or
         "odd" (scipy's sosfiltfilt default); see :mod:`ailc_mj.qfilter`.
+      q_on: "input" (``U_(k+1) = Q (U_k + L e_k)``, default) or "error"
+        (``U_(k+1) = U_k + L Q e_k``); see :class:`ailc_mj.laws.FilteredLaw`.
       initial_input: ``.npy`` file holding ``U_0`` (N,) in N (None: zeros); relative paths
         are looked up in the working directory, then next to the TOML file.
       zeta0, omega_n0: the initial estimate ``Phat0``.
@@ -153,6 +155,7 @@ class ControllerConfig:
     q_cutoff_hz: float | None = None
     q_order: int = 2
     q_padding: str = "zero"
+    q_on: str = "input"
     initial_input: str | None = None
     zeta0: float = 5.0
     omega_n0: float = 5.0
@@ -179,6 +182,7 @@ class ControllerConfig:
         if isinstance(self.q_order, bool) or not isinstance(self.q_order, int) or not 1 <= self.q_order <= 8:
             raise ConfigError(f"controller.q_order must be an integer in 1..8, got {self.q_order!r}")
         _choice("controller.q_padding", self.q_padding, ("zero", "odd"))
+        _choice("controller.q_on", self.q_on, ("input", "error"))
         if self.initial_input is not None and not isinstance(self.initial_input, str):
             raise ConfigError(f"controller.initial_input must be a path to a .npy file, got {self.initial_input!r}")
         _positive("controller.zeta0", self.zeta0)

@@ -98,7 +98,7 @@ def build_law(config: ExperimentConfig, family: SpringMassDamper | None = None) 
     else:
         raise ConfigError(f"controller.law {c.law!r} is not available")
     if c.q_cutoff_hz is not None:
-        law = FilteredLaw(law, cutoff_hz=c.q_cutoff_hz, order=c.q_order, padding=c.q_padding)
+        law = FilteredLaw(law, cutoff_hz=c.q_cutoff_hz, order=c.q_order, padding=c.q_padding, on=c.q_on)
     return law
 
 

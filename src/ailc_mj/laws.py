@@ -315,22 +315,35 @@ class FilteredLaw:
       cutoff_hz: Q-filter cutoff, Hz, below the Nyquist frequency.
       order: Butterworth order of the one-way filter.
       padding: edge treatment of the filter, "zero" or "odd" (:mod:`ailc_mj.qfilter`).
+      on: where the filter acts. "input" (default, the classic robustness filter):
+        ``U_(k+1) = Q (U_k + L e_k)``, ``M = Q (I - L G)``, so ``|M| <= |Q| |I - L G|`` and
+        nothing above the cutoff can grow. "error" (a learning filter):
+        ``U_(k+1) = U_k + L Q e_k``, ``M = I - L Q G``; the input is not filtered, so the
+        fixed point has zero error in the pass band, and noise is removed before
+        ``Ghat^-1`` sees it; above the cutoff ``M`` is close to the identity (nothing is
+        learned there, and nothing decays). Measured with sensor noise on this plant
+        (scripts/noise_study.py), "error" reaches the noise floor where "input" does not.
     """
 
     law: LearningLaw
     cutoff_hz: float
     order: int = 2
     padding: str = "zero"
+    on: str = "input"
+
+    def __post_init__(self) -> None:
+        if self.on not in ("input", "error"):
+            raise ValueError(f"q_on must be 'input' or 'error', got {self.on!r}")
 
     @property
     def name(self) -> str:
-        return f"{self.law.name}+q{self.cutoff_hz:g}Hz"
+        return f"{self.law.name}+q{self.cutoff_hz:g}Hz" + ("" if self.on == "input" else "-on-error")
 
-    def prepare(self, model: DiscreteModel) -> _FilteredUpdate:
-        return _FilteredUpdate(
-            inner=self.law.prepare(model),
-            q=ZeroPhaseLowPass(self.cutoff_hz, model.dt, order=self.order, padding=self.padding),
-        )
+    def prepare(self, model: DiscreteModel) -> _FilteredUpdate | _ErrorFilteredUpdate:
+        q = ZeroPhaseLowPass(self.cutoff_hz, model.dt, order=self.order, padding=self.padding)
+        if self.on == "error":
+            return _ErrorFilteredUpdate(inner=self.law.prepare(model), q=q)
+        return _FilteredUpdate(inner=self.law.prepare(model), q=q)
 
 
 @dataclass(frozen=True, eq=False)
@@ -352,6 +365,32 @@ class _FilteredUpdate:
 
     def filter_transpose(self, v: Array) -> Array:
         return self.inner.filter_transpose(self.q.apply_transpose(v))
+
+    def spectral_radius(self, true: DiscreteModel) -> float | None:
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class _ErrorFilteredUpdate:
+    """``U_(k+1) = inner(U_k, Q e_k)``: the learning operator becomes ``L Q``."""
+
+    inner: LawUpdate
+    q: ZeroPhaseLowPass
+
+    def __call__(self, u: Array, e: Array) -> Array:
+        return self.inner(u, self.q.apply(e))
+
+    def learn(self, v: Array) -> Array:
+        return self.inner.learn(self.q.apply(v))
+
+    def learn_transpose(self, v: Array) -> Array:
+        return self.q.apply_transpose(self.inner.learn_transpose(v))
+
+    def filter(self, v: Array) -> Array:
+        return self.inner.filter(v)
+
+    def filter_transpose(self, v: Array) -> Array:
+        return self.inner.filter_transpose(v)
 
     def spectral_radius(self, true: DiscreteModel) -> float | None:
         return None
