@@ -131,7 +131,8 @@ def main() -> None:
         ok_err = bool(late) and rms_late <= 3 * SIGMA
         ok_in = bool(late) and pk_late <= 1.1 * pk_mid
         lines.append(
-            f"| {ref} | {law} | {'none' if c is None else c} | {on if c is not None else ''} | {res['status']} | {len(rr)} | {rms_late / SIGMA:.3g} | "
+            f"| {ref} | {law} | {'none' if c is None else c} | {on if c is not None else ''} | "
+            f"{res['status']} | {len(rr)} | {rms_late / SIGMA:.3g} | "
             f"{trk_late:.3g} | {pk_mid:.4g} | {pk_late:.4g} | {rr[-1]['input_rms']:.4g} | {ok_err} | {ok_in} |"
         )
     lines.append("")
