@@ -321,8 +321,13 @@ class FilteredLaw:
         ``U_(k+1) = U_k + L Q e_k``, ``M = I - L Q G``; the input is not filtered, so the
         fixed point has zero error in the pass band, and noise is removed before
         ``Ghat^-1`` sees it; above the cutoff ``M`` is close to the identity (nothing is
-        learned there, and nothing decays). Measured with sensor noise on this plant
-        (scripts/noise_study.py), "error" reaches the noise floor where "input" does not.
+        learned there, and nothing decays). Measured with sensor noise sigma = 1e-4 m:
+        with the exact model from the first trial (zero reference, linear plant) "error"
+        settles at the noise floor (1.0 sigma) where "input" leaves 4 to 56 sigma (5 to
+        20 Hz); but in AILC from Phat0 = [5, 5] on MuJoCo (scripts/noise_study.py) the first
+        update, made with the wrong model, leaves a large input component above the cutoff
+        that "error" never removes (input peaks 4e3 to 3e4 N, error 0.05 to 0.12 m), while
+        "input" keeps the input at its noise-free size.
     """
 
     law: LearningLaw
