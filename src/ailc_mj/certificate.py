@@ -13,6 +13,19 @@ For the input-domain iteration matrix ``M = Q (I - L G)`` (:mod:`ailc_mj.laws`):
 sigma_max is the square root of the largest eigenvalue of ``M^T M``, found by Lanczos
 (:func:`lanczos_largest`) on O(N) matrix-vector products, so no N x N matrix is formed; below
 ``dense_limit`` samples it is computed from the dense M instead.
+
+rho: closed-form when the law provides it (the unfiltered inverse and Arimoto laws, whose M
+is lower-triangular Toeplitz); otherwise (Q-filtered or norm-optimal laws) the largest
+eigenvalue modulus of M, from the dense M up to ``dense_limit`` and from ARPACK's
+Arnoldi iteration on matvecs above it (NaN if it does not converge). M is far from normal
+for a wrong model, so its eigenvalues are sensitive to rounding; sigma_max is the robust
+figure and rho the asymptotic one, as above.
+
+Cost: Lanczos stops at its a-posteriori residual bound or after 60 products; with
+clustered top eigenvalues (the norm-optimal law, whose M has many eigenvalues near 1) it
+returns the best Ritz value, a lower bound that is accurate in value long before the
+vectors converge. The Arnoldi iteration for rho is capped and reports NaN when it does not
+converge rather than an unconverged estimate.
 """
 
 from __future__ import annotations
@@ -131,4 +144,20 @@ def certify(
             lambda v: iteration_rmatvec(update, true, iteration_matvec(update, true, v)), v0, rtol=rtol
         )
         sigma = math.sqrt(max(top, 0.0)) if math.isfinite(top) else math.inf
+        if rho is None:
+            rho = _arnoldi_radius(update, true, n, v0)
     return Certificate(float(rho) if rho is not None else math.nan, sigma)
+
+
+def _arnoldi_radius(update: LawUpdate, true: DiscreteModel, n: int, v0: Array) -> float:
+    """Largest ``|eigenvalue|`` of M by ARPACK on matvecs; NaN when it does not converge."""
+    op = scipy.sparse.linalg.LinearOperator(
+        (n, n), matvec=lambda v: iteration_matvec(update, true, v), dtype=np.float64
+    )
+    try:
+        vals = scipy.sparse.linalg.eigs(
+            op, k=1, which="LM", v0=v0, tol=1e-8, ncv=min(n - 1, 30), maxiter=50, return_eigenvectors=False
+        )
+        return float(np.max(np.abs(vals)))
+    except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):
+        return math.nan
