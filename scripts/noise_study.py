@@ -18,7 +18,7 @@ For each reference and each Q-filter setting it reports, per trial, the measured
 Writes ``OUT/noise_study.csv`` (per trial), ``OUT/noise_study.md`` and ``OUT/noise_study.png``.
 Usage::
 
-    PYTHONPATH=src python scripts/noise_study.py [--out results/noise] [--cutoffs none,5,2]
+    PYTHONPATH=src python scripts/noise_study.py [--out scripts/results/noise] [--cutoffs none,5,2]
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def one(job: tuple[str, str, float | None, str, str]) -> dict[str, object]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/noise")
+    ap.add_argument("--out", default="scripts/results/noise")
     ap.add_argument("--cutoffs", default="none,5,10,20", help="Q-filter cutoffs in Hz; 'none' for no filter")
     ap.add_argument("--references", default="paper-soft,paper")
     ap.add_argument("--workers", type=int, default=2)

@@ -14,7 +14,7 @@ Both on the paper grid (dt = 0.01 s, N = 1000) and the fine grid (dt = 0.001 s, 
 Writes ``OUT/robustness_map.csv`` (one row per start, grid and mode), ``OUT/robustness_map.md``
 (summary table) and ``OUT/robustness_map.png`` (heat maps). Usage::
 
-    PYTHONPATH=src python scripts/robustness_map.py [--out results/robustness] [--workers 2] [--grids paper,fine]
+    PYTHONPATH=src python scripts/robustness_map.py [--out scripts/results/robustness] [--workers 2] [--grids paper,fine]
 """
 
 from __future__ import annotations
@@ -125,7 +125,7 @@ def heat_maps(rows: list[dict[str, object]], grids: list[str], axis: np.ndarray,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/robustness")
+    ap.add_argument("--out", default="scripts/results/robustness")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--grids", default="paper,fine")
     ap.add_argument("--size", type=int, default=10, help="points per axis")

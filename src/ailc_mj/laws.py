@@ -235,6 +235,7 @@ class _NormOptimalUpdate:
     model: DiscreteModel
     w: float
     _gains: dict[int, tuple[Array, Array, Array]] = field(default_factory=dict, repr=False)
+    _lists: dict[int, tuple[list, list]] = field(default_factory=dict, repr=False)
 
     def _riccati(self, n: int) -> tuple[Array, Array, Array]:
         """Per step ``i = 0..n-1``: ``K_i`` (n x 2), ``Theta / d_i`` (n x 2), ``Phi - Theta K_i`` (n x 2 x 2)."""
@@ -256,6 +257,8 @@ class _NormOptimalUpdate:
             p = ctc + phi.T @ p @ phi - d * np.outer(k, k)
             p = 0.5 * (p + p.T)
         self._gains[n] = (k_all, g_all, a_all)
+        # the per-sample loops below run on Python floats: convert the gains once per N
+        self._lists[n] = (a_all.tolist(), k_all.tolist())
         return self._gains[n]
 
     def learn(self, v: Array) -> Array:
@@ -267,13 +270,12 @@ class _NormOptimalUpdate:
         s_next = np.empty((n, 2))
         s0, s1 = c0 * e[n - 1], c1 * e[n - 1]
         s_next[n - 1] = (s0, s1)
-        at = a_all.tolist()
+        at, kk = self._lists[n]
         for i in range(n - 1, 0, -1):
             a = at[i]
             s0, s1 = c0 * e[i - 1] + a[0][0] * s0 + a[1][0] * s1, c1 * e[i - 1] + a[0][1] * s0 + a[1][1] * s1
             s_next[i - 1] = (s0, s1)
         ff = np.einsum("ij,ij->i", g_all, s_next).tolist()
-        kk = k_all.tolist()
         (p00, p01), (p10, p11) = self.model.phi.tolist()
         t0, t1 = (float(x) for x in self.model.theta)
         du = [0.0] * n
