@@ -18,7 +18,7 @@ For each reference and each Q-filter setting it reports, per trial, the measured
 Writes ``OUT/noise_study.csv`` (per trial), ``OUT/noise_study.md`` and ``OUT/noise_study.png``.
 Usage::
 
-    PYTHONPATH=src python scripts/noise_study.py [--out scripts/results/noise] [--cutoffs none,5,2]
+    python scripts/noise_study.py [--out scripts/results/noise] [--cutoffs none,5,2]
 """
 
 from __future__ import annotations

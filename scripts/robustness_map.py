@@ -14,7 +14,7 @@ Both on the paper grid (dt = 0.01 s, N = 1000) and the fine grid (dt = 0.001 s, 
 Writes ``OUT/robustness_map.csv`` (one row per start, grid and mode), ``OUT/robustness_map.md``
 (summary table) and ``OUT/robustness_map.png`` (heat maps). Usage::
 
-    PYTHONPATH=src python scripts/robustness_map.py [--out scripts/results/robustness] [--workers 2] [--grids paper,fine]
+    python scripts/robustness_map.py [--out scripts/results/robustness] [--workers 2] [--grids paper,fine]
 """
 
 from __future__ import annotations

@@ -24,7 +24,8 @@ figure and rho the asymptotic one, as above.
 Cost: Lanczos stops at its a-posteriori residual bound or after 60 products; with
 clustered top eigenvalues (the norm-optimal law, whose M has many eigenvalues near 1) it
 returns the best Ritz value, a lower bound that is accurate in value long before the
-vectors converge. The Arnoldi iteration for rho is capped (4 restarts of 20 vectors) and reports NaN when it does not
+vectors converge. The Arnoldi iteration for rho is capped (30 vectors and 50 restarts up to N = 500, 20 and 4
+above) and reports NaN when it does not
 converge rather than an unconverged estimate.
 """
 
@@ -156,7 +157,14 @@ def _arnoldi_radius(update: LawUpdate, true: DiscreteModel, n: int, v0: Array) -
     )
     try:
         vals = scipy.sparse.linalg.eigs(
-            op, k=1, which="LM", v0=v0, tol=1e-8, ncv=min(n - 1, 20), maxiter=4, return_eigenvectors=False
+            op,
+            k=1,
+            which="LM",
+            v0=v0,
+            tol=1e-8,
+            ncv=min(n - 1, 30) if n <= 500 else 20,
+            maxiter=50 if n <= 500 else 4,
+            return_eigenvectors=False,
         )
         return float(np.max(np.abs(vals)))
     except (scipy.sparse.linalg.ArpackNoConvergence, ValueError, FloatingPointError):

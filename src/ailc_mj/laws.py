@@ -264,7 +264,7 @@ class _NormOptimalUpdate:
     def learn(self, v: Array) -> Array:
         e = np.asarray(v, dtype=np.float64)
         n = e.shape[0]
-        k_all, g_all, a_all = self._riccati(n)
+        _, g_all, _ = self._riccati(n)
         c0, c1 = (float(x) for x in self.model.c)
         # backward: s_(i+1) for i = 0..n-1; s_N = C^T e(N) (lifted index n-1)
         s_next = np.empty((n, 2))
