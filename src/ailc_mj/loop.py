@@ -36,7 +36,7 @@ from .certificate import Certificate, certify
 from .identification import IdentificationOptions, IdStatus, TrialData, identify
 from .laws import LearningLaw
 from .model import Array, DiscreteModel, Discretization, SpringMassDamper
-from .plant import Plant, PlantError
+from .plant import Measurement, Plant, PlantError
 
 
 class Status(enum.Enum):
@@ -218,6 +218,199 @@ def trial_rng(seed: int, k: int) -> np.random.Generator:
     return np.random.default_rng([seed, k])
 
 
+class RunStepper:
+    """One AILC run advanced one trial at a time: the body of the loop, and its only copy.
+
+    :func:`run_ailc` drives one stepper with one plant; a lock-step driver (e.g.
+    :func:`ailc_mj.batch.run_batch`) drives many, running their trials together. The
+    driver's part is::
+
+        while not run.done:
+            meas = plant.run_trial(run.input, x0=problem.x0, rng=run.rng())  # or run.fail(exc)
+            run.record(meas)
+        solution = run.finish()
+
+    The arguments are those of :func:`run_ailc`; observers get ``on_start`` here.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        law: LearningLaw,
+        *,
+        options: LoopOptions = LoopOptions(),
+        seed: int = 0,
+        true_params: Array | None = None,
+        initial_input: Array | None = None,
+        observers: Sequence[Observer] = (),
+        history: Sequence[TrialRecord] = (),
+    ) -> None:
+        n = problem.samples
+        u = np.zeros(n) if initial_input is None else np.asarray(initial_input, dtype=np.float64).copy()
+        if u.shape != (n,):
+            raise ValueError(f"initial input must have shape ({n},), got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError("initial input contains non-finite values")
+        self.problem = problem
+        self.law = law
+        self.options = options
+        self.seed = seed
+        self.observers = tuple(observers)
+        # The certificate is for the plant as it is: the exact (ZOH) model of the true plant.
+        self._true_model: DiscreteModel | None = None
+        if true_params is not None:
+            self._true_model = problem.family.discretize(np.asarray(true_params), problem.dt, method="zoh")
+        self.info = RunInfo(problem=problem, law=law, options=options, true_params=true_params)
+        for obs in self.observers:
+            _call(obs, "on_start", self.info)
+
+        self.records: list[TrialRecord] = list(history)
+        self._estimate = np.asarray(problem.initial_estimate, dtype=np.float64).copy()
+        if self.records:
+            last = self.records[-1]
+            if last.next_input is None:
+                raise ValueError(f"cannot resume: trial {last.k} has no next input")
+            u = last.next_input.copy()
+            self._estimate = last.estimate.copy()
+        self._u: Array = u
+        self._data: list[TrialData] = []
+        if options.identify_from == "all":
+            x0 = problem.x0 if options.x0_known else None
+            self._data = [TrialData(r.u, r.y, x0) for r in self.records]
+        self.status: Status | None = None
+        self.message = ""
+
+    @property
+    def k(self) -> int:
+        """Index of the next trial."""
+        return len(self.records)
+
+    @property
+    def done(self) -> bool:
+        """True when the run has stopped (a status is set, or every trial has run)."""
+        return self.status is not None or self.k > self.options.iterations
+
+    @property
+    def input(self) -> Array:
+        """``U_k``, the input of the next trial (N,); do not modify."""
+        return self._u
+
+    def rng(self) -> np.random.Generator:
+        """The random generator of the next trial, :func:`trial_rng` ``(seed, k)``."""
+        return trial_rng(self.seed, self.k)
+
+    def fail(self, exc: PlantError) -> None:
+        """The plant could not run the next trial: the run ends ``plant_failed``."""
+        self.status, self.message = Status.PLANT_FAILED, f"trial {self.k}: {exc}"
+
+    def record(self, meas: Measurement, *, trial_seconds: float = 0.0) -> TrialRecord:
+        """Take the measurement of trial ``k``: identify, update, certify, check stopping rules."""
+        if self.done:
+            raise RuntimeError(f"the run has stopped ({self.status}); no further trial can be recorded")
+        problem, options, records = self.problem, self.options, self.records
+        k, u, estimate = self.k, self._u, self._estimate
+        t1 = time.perf_counter()
+        e = problem.reference - meas.y
+        rms = float(np.sqrt(np.mean(e**2)))
+        best = min([r.rms_error for r in records] + [rms])
+        diverging = not math.isfinite(rms) or (bool(records) and rms > options.divergence_factor * best)
+
+        id_status, id_iters, std = "fixed", 0, _NAN2
+        next_u: Array | None = None
+        cert = Certificate(math.nan, math.nan)
+        if not diverging:
+            if options.adaptive:
+                trial = TrialData(u, meas.y, problem.x0 if options.x0_known else None)
+                self._data = [*self._data, trial] if options.identify_from == "all" else [trial]
+                ident = identify(
+                    self._data,
+                    family=problem.family,
+                    dt=problem.dt,
+                    initial=estimate,
+                    options=_with_x0(options.identification, not options.x0_known),
+                    method=problem.discretization,
+                    order=problem.taylor_order,
+                )
+                id_status, id_iters, std = ident.status.value, ident.iterations, ident.std_errors
+                if ident.status is not IdStatus.NO_INFORMATION:
+                    estimate = ident.params
+            update = self.law.prepare(problem.model(estimate))
+            if self._true_model is not None:
+                cert = certify(update, self._true_model, problem.samples)
+            with np.errstate(all="ignore"):
+                next_u = update(u, e)
+            if not np.all(np.isfinite(next_u)):
+                next_u = None
+                self.status = Status.DIVERGED
+                self.message = f"trial {k}: the next input is not finite; keeping the best input"
+        else:
+            id_status = "skipped"
+        t2 = time.perf_counter()
+
+        rec = TrialRecord(
+            k=k,
+            u=u,
+            y=meas.y,
+            e=e,
+            position=meas.position,
+            velocity=meas.velocity,
+            next_input=next_u,
+            rms_error=rms,
+            max_error=float(np.max(np.abs(e))),
+            input_peak=float(np.max(np.abs(u))),
+            saturated=meas.saturated,
+            estimate=estimate.copy(),
+            std_errors=np.asarray(std, dtype=float).copy(),
+            id_status=id_status,
+            id_iterations=id_iters,
+            certificate=cert,
+            trial_seconds=trial_seconds,
+            controller_seconds=t2 - t1,
+        )
+        records.append(rec)
+        self._estimate = estimate
+        for obs in self.observers:
+            _call(obs, "on_trial", rec)
+
+        if diverging:
+            self.status = Status.DIVERGED
+            self.message = (
+                f"trial {k}: error RMS {rms:.3g} m is not finite or exceeds {options.divergence_factor:g} x the "
+                f"best ({best:.3g} m); stopped, keeping the best input. Try a smaller learning gain (larger lam), "
+                "AILC mode, or a better initial estimate"
+            )
+        elif self.status is None and rms < options.tolerance:
+            self.status = Status.CONVERGED
+            self.message = f"trial {k}: error RMS {rms:.3g} m is below the tolerance {options.tolerance:g} m"
+        if self.status is None and next_u is not None:
+            self._u = next_u
+        return rec
+
+    def finish(self) -> Solution:
+        """The :class:`Solution` of the stopped run; observers get ``on_finish``."""
+        if not self.done:
+            raise RuntimeError(f"the run has not stopped: trial {self.k} of {self.options.iterations} is next")
+        records = self.records
+        if self.status is None:
+            self.status = Status.MAX_ITERATIONS
+            last = records[-1].rms_error
+            self.message = f"ran all {self.options.iterations} learning updates; error RMS {last:.3g} m"
+        if not records:
+            raise PlantError(self.message)
+        best_k = int(np.argmin([r.rms_error if math.isfinite(r.rms_error) else math.inf for r in records]))
+        sol = Solution(
+            info=self.info,
+            records=records,
+            status=self.status,
+            message=self.message,
+            best_k=best_k,
+            best_input=records[best_k].u,
+        )
+        for obs in self.observers:
+            _call(obs, "on_finish", sol)
+        return sol
+
+
 def run_ailc(
     problem: Problem,
     law: LearningLaw,
@@ -245,132 +438,32 @@ def run_ailc(
       history: records of trials already run (to resume); the run continues after them
         with the next input stored in the last one.
     """
-    n = problem.samples
-    if abs(plant.dt - problem.dt) > 1e-12 * problem.dt:
-        raise ValueError(f"plant dt {plant.dt} s differs from the problem's dt {problem.dt} s")
-    u = np.zeros(n) if initial_input is None else np.asarray(initial_input, dtype=np.float64).copy()
-    if u.shape != (n,):
-        raise ValueError(f"initial input must have shape ({n},), got {u.shape}")
-    if not np.all(np.isfinite(u)):
-        raise ValueError("initial input contains non-finite values")
-
-    # The certificate is for the plant as it is: the exact (ZOH) model of the true plant.
-    true_model = None
-    if true_params is not None:
-        true_model = problem.family.discretize(np.asarray(true_params), problem.dt, method="zoh")
-    info = RunInfo(problem=problem, law=law, options=options, true_params=true_params)
-    for obs in observers:
-        _call(obs, "on_start", info)
-
-    records: list[TrialRecord] = list(history)
-    estimate = np.asarray(problem.initial_estimate, dtype=np.float64).copy()
-    if records:
-        last = records[-1]
-        if last.next_input is None:
-            raise ValueError(f"cannot resume: trial {last.k} has no next input")
-        u = last.next_input.copy()
-        estimate = last.estimate.copy()
-    data: list[TrialData] = []
-    if options.identify_from == "all":
-        data = [TrialData(r.u, r.y, problem.x0 if options.x0_known else None) for r in records]
-
-    status: Status | None = None
-    message = ""
-    for k in range(len(records), options.iterations + 1):
+    check_plant_dt(plant, problem)
+    run = RunStepper(
+        problem,
+        law,
+        options=options,
+        seed=seed,
+        true_params=true_params,
+        initial_input=initial_input,
+        observers=observers,
+        history=history,
+    )
+    while not run.done:
         t0 = time.perf_counter()
         try:
-            meas = plant.run_trial(u, x0=problem.x0, rng=trial_rng(seed, k))
+            meas = plant.run_trial(run.input, x0=problem.x0, rng=run.rng())
         except PlantError as exc:
-            status, message = Status.PLANT_FAILED, f"trial {k}: {exc}"
+            run.fail(exc)
             break
-        t1 = time.perf_counter()
-        e = problem.reference - meas.y
-        rms = float(np.sqrt(np.mean(e**2)))
-        best = min([r.rms_error for r in records] + [rms])
-        diverging = not math.isfinite(rms) or (bool(records) and rms > options.divergence_factor * best)
+        run.record(meas, trial_seconds=time.perf_counter() - t0)
+    return run.finish()
 
-        id_status, id_iters, std = "fixed", 0, _NAN2
-        next_u: Array | None = None
-        cert = Certificate(math.nan, math.nan)
-        if not diverging:
-            if options.adaptive:
-                trial = TrialData(u, meas.y, problem.x0 if options.x0_known else None)
-                data = [*data, trial] if options.identify_from == "all" else [trial]
-                ident = identify(
-                    data,
-                    family=problem.family,
-                    dt=problem.dt,
-                    initial=estimate,
-                    options=_with_x0(options.identification, not options.x0_known),
-                    method=problem.discretization,
-                    order=problem.taylor_order,
-                )
-                id_status, id_iters, std = ident.status.value, ident.iterations, ident.std_errors
-                if ident.status is not IdStatus.NO_INFORMATION:
-                    estimate = ident.params
-            update = law.prepare(problem.model(estimate))
-            if true_model is not None:
-                cert = certify(update, true_model, n)
-            with np.errstate(all="ignore"):
-                next_u = update(u, e)
-            if not np.all(np.isfinite(next_u)):
-                next_u = None
-                status, message = Status.DIVERGED, f"trial {k}: the next input is not finite; keeping the best input"
-        else:
-            id_status = "skipped"
-        t2 = time.perf_counter()
 
-        rec = TrialRecord(
-            k=k,
-            u=u,
-            y=meas.y,
-            e=e,
-            position=meas.position,
-            velocity=meas.velocity,
-            next_input=next_u,
-            rms_error=rms,
-            max_error=float(np.max(np.abs(e))),
-            input_peak=float(np.max(np.abs(u))),
-            saturated=meas.saturated,
-            estimate=estimate.copy(),
-            std_errors=np.asarray(std, dtype=float).copy(),
-            id_status=id_status,
-            id_iterations=id_iters,
-            certificate=cert,
-            trial_seconds=t1 - t0,
-            controller_seconds=t2 - t1,
-        )
-        records.append(rec)
-        for obs in observers:
-            _call(obs, "on_trial", rec)
-
-        if diverging:
-            status = Status.DIVERGED
-            message = (
-                f"trial {k}: error RMS {rms:.3g} m is not finite or exceeds {options.divergence_factor:g} x the "
-                f"best ({best:.3g} m); stopped, keeping the best input. Try a smaller learning gain (larger lam), "
-                "AILC mode, or a better initial estimate"
-            )
-        elif status is None and rms < options.tolerance:
-            status, message = (
-                Status.CONVERGED,
-                f"trial {k}: error RMS {rms:.3g} m is below the tolerance {options.tolerance:g} m",
-            )
-        if status is not None:
-            break
-        u = next_u  # type: ignore[assignment]
-    if status is None:
-        status = Status.MAX_ITERATIONS
-        message = f"ran all {options.iterations} learning updates; error RMS {records[-1].rms_error:.3g} m"
-    if not records:
-        raise PlantError(message)
-    best_k = int(np.argmin([r.rms_error if math.isfinite(r.rms_error) else math.inf for r in records]))
-    sol = Solution(
-        info=info, records=records, status=status, message=message, best_k=best_k, best_input=records[best_k].u
-    )
-    for obs in observers:
-        _call(obs, "on_finish", sol)
-    return sol
+def check_plant_dt(plant: Plant, problem: Problem) -> None:
+    """Raise ValueError when the plant's control period is not the problem's."""
+    if abs(plant.dt - problem.dt) > 1e-12 * problem.dt:
+        raise ValueError(f"plant dt {plant.dt} s differs from the problem's dt {problem.dt} s")
 
 
 def _with_x0(opts: IdentificationOptions, estimate_x0: bool) -> IdentificationOptions:
