@@ -20,6 +20,7 @@ add a plant-model mismatch (2e-4 relative, and it moves the discrete zero from a
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -239,32 +240,146 @@ class MujocoPlant:
 
     def run_trial(self, u: Array, *, x0: Array, rng: np.random.Generator) -> Measurement:
         """One trial: ``u`` (N,) in N held over each period, from ``x0`` = (m, m/s)."""
+        u = self._checked_input(u)
+        m, d = self._model, self._data
+        state0 = self._initial_state(x0)  # resets d
+        control = self._control(u)
+        state, sensordata = mujoco.rollout.rollout(m, d, state0[None], control[None])
+        bad = [w for w in _BAD_WARNINGS if d.warning[w].number > 0]
+        return self._measure(u.shape[0], state[0], sensordata[0], control, rng, bad)
+
+    # --- the pieces of a trial, shared with MujocoPlantBatch ------------------------------
+    @property
+    def structure(self) -> tuple[int, ...]:
+        """What plants must share to run in one batched rollout: sizes, substeps, dt."""
+        m = self._model
+        return (m.nq, m.nv, m.nu, m.na, m.nsensordata, mujoco.mj_stateSize(m, self._spec), self._substeps)
+
+    @staticmethod
+    def _checked_input(u: Array) -> Array:
         u = np.asarray(u, dtype=np.float64)
         if u.ndim != 1:
             raise PlantError(f"the input must have shape (N,), got {u.shape}")
         if not np.all(np.isfinite(u)):
             raise PlantError("the input contains non-finite values; refusing to run the trial")
+        return u
+
+    def _initial_state(self, x0: Array) -> Array:
+        """The full physics state (nstate,) of the model at rest in ``x0``."""
         m, d = self._model, self._data
-        n, sub = u.shape[0], self._substeps
         mujoco.mj_resetData(m, d)
         d.qpos[self._qadr] = x0[0]
         d.qvel[self._vadr] = x0[1]
         state0 = np.empty(mujoco.mj_stateSize(m, self._spec))
         mujoco.mj_getState(m, d, state0, self._spec)
+        return state0
+
+    def _control(self, u: Array) -> Array:
+        """``((N * substeps + 1) x nu)`` controls: ``u`` held over each period's substeps."""
         # Sensors are evaluated at the start of each step, so the reading at the end of
         # period i (time i dt, step i*sub) appears in row i*sub: run one step more.
-        control = np.zeros((1, n * sub + 1, m.nu))
-        control[0, : n * sub, self._actuator] = np.repeat(u, sub)
-        state, sensordata = mujoco.rollout.rollout(m, d, state0[None], control)
-        bad = [w for w in _BAD_WARNINGS if d.warning[w].number > 0]
-        pos = sensordata[0, sub::sub, self._sadr][:n]
+        n, sub = u.shape[0], self._substeps
+        control = np.zeros((n * sub + 1, self._model.nu))
+        control[: n * sub, self._actuator] = np.repeat(u, sub)
+        return control
+
+    def _measure(
+        self,
+        n: int,
+        state: Array,
+        sensordata: Array,
+        control: Array,
+        rng: np.random.Generator,
+        bad: Sequence[int] = (),
+    ) -> Measurement:
+        """The :class:`Measurement` from one rollout's ``state`` and ``sensordata`` rows."""
+        m, sub = self._model, self._substeps
+        pos = sensordata[sub::sub, self._sadr][:n]
         if bad or not np.all(np.isfinite(pos)):
             names = ", ".join(mujoco.mjtWarning(w).name for w in bad) or "non-finite output"
             raise PlantError(f"the MuJoCo simulation diverged ({names}); the input is too large for the plant")
         # state row r is the state after step r+1: the end of period i is row i*sub - 1
-        vel = state[0, sub - 1 : n * sub : sub, 1 + m.nq + self._vadr]
-        applied = control[0, : n * sub : sub, self._actuator]
+        vel = state[sub - 1 : n * sub : sub, 1 + m.nq + self._vadr]
+        applied = control[: n * sub : sub, self._actuator]
         lim = self.ctrlrange
         saturated = int(np.count_nonzero((applied < lim[0]) | (applied > lim[1]))) if lim else 0
         y = pos + self._noise_std * rng.standard_normal(n) if self._noise_std > 0 else pos.copy()
         return Measurement(y=y, position=pos.copy(), velocity=vel.copy(), saturated=saturated)
+
+
+class MujocoPlantBatch:
+    """Trials of many :class:`MujocoPlant` s of one structure run as one batched rollout.
+
+    One ``mujoco.rollout.rollout`` call per lock-step trial: the list of the plants' MjModels
+    (one per plant, each with its own truth) and one MjData per thread. Results are those of
+    each plant's own :meth:`MujocoPlant.run_trial`, bit for bit; should MuJoCo warn of a
+    diverging simulation (a warning cannot be traced to one plant of a batch), that trial
+    is rerun plant by plant.
+
+    Args:
+      plants: the plants; all must share :attr:`MujocoPlant.structure`.
+      nthread: rollout threads (one MjData each); 1 runs on the calling thread. Inside a
+        process pool that already uses every core, keep 1.
+    """
+
+    def __init__(self, plants: Sequence[MujocoPlant], *, nthread: int = 1) -> None:
+        if not plants:
+            raise ValueError("plants must hold at least one MujocoPlant, got none")
+        if isinstance(nthread, bool) or not isinstance(nthread, int) or nthread < 1:
+            raise ValueError(f"nthread must be an integer >= 1, got {nthread!r}")
+        first = plants[0].structure
+        for i, p in enumerate(plants):
+            if p.structure != first:
+                raise ValueError(f"plants[{i}] has structure {p.structure}, expected that of plants[0], {first}")
+        self.plants: tuple[MujocoPlant, ...] = tuple(plants)
+        self._datas = [mujoco.MjData(plants[0]._model) for _ in range(nthread)]
+
+    def __len__(self) -> int:
+        return len(self.plants)
+
+    def run_trials(
+        self,
+        inputs: Sequence[Array],
+        *,
+        indices: Sequence[int],
+        x0s: Sequence[Array],
+        rngs: Sequence[np.random.Generator],
+    ) -> list[Measurement | PlantError]:
+        """One trial of each plant ``indices[j]`` with input ``inputs[j]`` (N,), from ``x0s[j]``.
+
+        Returns one :class:`Measurement` or :class:`PlantError` per entry, in order.
+        """
+        if not (len(inputs) == len(indices) == len(x0s) == len(rngs)):
+            raise ValueError(
+                f"inputs, indices, x0s and rngs must have one entry per trial, got lengths "
+                f"{len(inputs)}, {len(indices)}, {len(x0s)}, {len(rngs)}"
+            )
+        out: list[Measurement | PlantError | None] = [None] * len(inputs)
+        go: list[int] = []
+        us: list[Array] = []
+        for j, u in enumerate(inputs):
+            try:
+                us.append(self.plants[indices[j]]._checked_input(u))
+                go.append(j)
+            except PlantError as exc:
+                out[j] = exc
+        if go:
+            lengths = {u.shape[0] for u in us}
+            if len(lengths) != 1:
+                raise ValueError(f"the inputs of one batch must have one length N, got lengths {sorted(lengths)}")
+            plants = [self.plants[indices[j]] for j in go]
+            controls = np.stack([p._control(u) for p, u in zip(plants, us, strict=True)])
+            state0 = np.stack([p._initial_state(x0s[j]) for p, j in zip(plants, go, strict=True)])
+            for d in self._datas:
+                mujoco.mj_resetData(plants[0]._model, d)
+            state, sensordata = mujoco.rollout.rollout([p._model for p in plants], self._datas, state0, controls)
+            warned = any(d.warning[w].number > 0 for d in self._datas for w in _BAD_WARNINGS)
+            for b, (p, j) in enumerate(zip(plants, go, strict=True)):
+                try:
+                    if warned:
+                        out[j] = p.run_trial(us[b], x0=x0s[j], rng=rngs[j])
+                    else:
+                        out[j] = p._measure(us[b].shape[0], state[b], sensordata[b], controls[b], rngs[j])
+                except PlantError as exc:
+                    out[j] = exc
+        return [r for r in out if r is not None]
