@@ -1,4 +1,4 @@
-"""The command line: ``ailc-mj run | presets``.
+"""The command line: ``ailc-mj run | sweep | presets``.
 
 Errors in the user's input print one line, ``ailc-mj: error: ...``, and exit with code 2.
 """
@@ -91,6 +91,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if sol.status.value != "plant_failed" else 1
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    try:
+        from .sweep import finish_sweep, run_sweep
+    except ImportError as exc:
+        raise UsageError(f"ailc-mj sweep needs {exc.name}: pip install 'ailc_mj[sweep]'") from None
+    from .sweep_spec import load_spec
+
+    spec = load_spec(args.spec)
+    report = run_sweep(
+        spec,
+        args.out,
+        workers=args.workers,
+        dask=args.dask,
+        resume=args.resume,
+        force=args.force,
+        chunk_size=args.chunk_size,
+    )
+    files = finish_sweep(spec, args.out, report, figures=not args.no_figures)
+    print(
+        f"{report.runs} runs in {report.seconds:.1f} s ({report.runs_per_second:.2f} runs/s, {report.executor}, "
+        f"{report.workers} workers); {report.skipped} already done"
+    )
+    print("wrote " + ", ".join(files))
+    return 0
+
+
 def cmd_presets(args: argparse.Namespace) -> int:
     width = max(len(n) for n in PRESETS)
     for name, (desc, _) in PRESETS.items():
@@ -115,6 +141,16 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="write into a non-empty directory that is not a run")
     run.add_argument("--quiet", action="store_true", help="do not print the per-trial table")
     run.set_defaults(func=cmd_run)
+    sw = sub.add_parser("sweep", help="run a sweep of AILC runs (grid and Monte Carlo) into Parquet tables")
+    sw.add_argument("spec", help="sweep spec TOML (see ailc_mj.sweep_spec)")
+    sw.add_argument("--out", required=True, help="sweep output directory")
+    sw.add_argument("--workers", type=int, help="worker processes (default: every core)")
+    sw.add_argument("--dask", help="run on Dask: a scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster")
+    sw.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping finished runs")
+    sw.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    sw.add_argument("--chunk-size", dest="chunk_size", type=int, help="runs per task (default: about 4 tasks/worker)")
+    sw.add_argument("--no-figures", dest="no_figures", action="store_true", help="skip the heat maps and histograms")
+    sw.set_defaults(func=cmd_sweep)
     presets = sub.add_parser("presets", help="list the presets")
     presets.set_defaults(func=cmd_presets)
     return parser

@@ -1,0 +1,306 @@
+"""Running a sweep: runs chunked into tasks, tasks handed to an executor, rows streamed to disk.
+
+- A task is a chunk of runs (:func:`run_chunk`, plain data in and out). Inside a task the
+  runs that share a MuJoCo model structure advance in lock step, their trials run as one
+  batched rollout (:class:`ailc_mj.mujoco_plant.MujocoPlantBatch`,
+  :func:`ailc_mj.batch.run_lockstep`); other plants run one after the other.
+- The executor schedules the tasks; this module never does. The default is a local
+  process pool over every core (``concurrent.futures.ProcessPoolExecutor``); a Dask
+  distributed client (``Client(address).get_executor()``, or a ``LocalCluster``) takes
+  the same tasks unchanged. Chunks are collected as they finish and stored at once
+  (:mod:`ailc_mj.sweep_store`).
+- Results do not depend on the executor, the chunking or the order of completion: every
+  run is seeded by its spec (:mod:`ailc_mj.sweep_spec`), and the tables are sorted by run.
+  Wall times are therefore kept out of the tables (``summary.md`` reports them).
+
+Worker processes run BLAS single-threaded (``OPENBLAS_NUM_THREADS=1`` and friends, the
+Dask nanny's default too): a pool already uses every core, and multi-threaded BLAS on the
+tiny matrices of the identification made each run several times slower on two cores.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .batch import SequentialTrials, TrialBatch, run_lockstep
+from .experiment import Experiment, build
+from .loop import RunStepper, Solution
+from .sweep_spec import RunSpec, SweepSpec, from_dict
+from .sweep_store import Row, SweepStore
+
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+_TIMING = ("trial_seconds", "controller_seconds")
+
+
+def run_metrics(run: RunSpec, exp: Experiment, sol: Solution) -> Row:
+    """The run's row: identifying columns, the truth, the status and the summary metrics.
+
+    ``trials_to_converge`` is the number of trials run when the run converged (NaN
+    otherwise); ``id_error_*`` are relative errors of the final estimate, ``(hat - true) /
+    true``; ``spectral_radius``/``sigma_max`` certify the last gain computed.
+    """
+    recs = sol.records
+    rms = np.array([r.rms_error for r in recs])
+    truth = np.asarray(exp.true_params, dtype=float)
+    last = recs[-1]
+    cert = next((r.certificate for r in reversed(recs) if math.isfinite(r.certificate.spectral_radius)), None)
+    est = last.estimate
+    rel = (est - truth) / truth
+    return {
+        **run.row(),
+        "status": sol.status.value,
+        "message": sol.message,
+        "trials": len(recs),
+        "true_zeta": float(truth[0]),
+        "true_omega_n": float(truth[1]),
+        "rms_first": float(rms[0]),
+        "rms_final": float(rms[-1]),
+        "rms_best": float(rms[sol.best_k]),
+        "best_k": sol.best_k,
+        "rms_ratio": float(rms[-1] / rms[0]) if rms[0] > 0 else math.nan,
+        "rms_peak_ratio": float(np.max(rms) / rms[0]) if rms[0] > 0 else math.nan,
+        "trials_to_converge": float(len(recs)) if sol.status.value == "converged" else math.nan,
+        "zeta_hat": float(est[0]),
+        "omega_n_hat": float(est[1]),
+        "id_error_zeta": float(rel[0]),
+        "id_error_omega_n": float(rel[1]),
+        "id_error": float(np.max(np.abs(rel))),
+        "spectral_radius": cert.spectral_radius if cert else math.nan,
+        "sigma_max": cert.sigma_max if cert else math.nan,
+        "input_peak": float(max(r.input_peak for r in recs)),
+        "saturated": int(sum(r.saturated for r in recs)),
+    }
+
+
+def _batches(exps: Sequence[Experiment]) -> list[tuple[list[int], TrialBatch]]:
+    """Group runs whose plants can share one batched rollout; the rest run sequentially."""
+    from .mujoco_plant import MujocoPlant, MujocoPlantBatch
+
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    other: list[int] = []
+    for i, e in enumerate(exps):
+        if isinstance(e.plant, MujocoPlant):
+            groups.setdefault((*e.plant.structure, e.problem.samples, e.plant.dt), []).append(i)
+        else:
+            other.append(i)
+    out: list[tuple[list[int], TrialBatch]] = [
+        (idx, MujocoPlantBatch([exps[i].plant for i in idx]))
+        for idx in groups.values()  # type: ignore[misc]
+    ]
+    if other:
+        out.append((other, SequentialTrials([exps[i].plant for i in other])))
+    return out
+
+
+def run_chunk(spec_data: dict[str, Any], run_ids: Sequence[int]) -> tuple[list[Row], list[Row]]:
+    """The task: run the sweep's runs ``run_ids``; returns (run rows, trial rows). Plain data."""
+    spec = from_dict(spec_data)
+    every = spec.expand()
+    runs = [every[i] for i in run_ids]
+    exps = [build(spec.config(r)) for r in runs]
+    sols: list[Solution | None] = [None] * len(runs)
+    for idx, trials in _batches(exps):
+        steppers = [
+            RunStepper(
+                exps[i].problem,
+                exps[i].law,
+                options=exps[i].options,
+                seed=exps[i].config.trial.seed,
+                true_params=exps[i].true_params,
+            )
+            for i in idx
+        ]
+        for i, sol in zip(idx, run_lockstep(steppers, trials), strict=True):
+            sols[i] = sol
+    run_rows: list[Row] = []
+    trial_rows: list[Row] = []
+    for r, e, sol in zip(runs, exps, sols, strict=True):
+        assert sol is not None
+        run_rows.append(run_metrics(r, e, sol))
+        for rec in sol.records:
+            m = {k: v for k, v in rec.metrics().items() if k not in _TIMING}
+            trial_rows.append({"run": r.run, **m})
+    return run_rows, trial_rows
+
+
+def chunks(run_ids: Sequence[int], size: int) -> list[list[int]]:
+    """Consecutive chunks of ``size`` runs (the last may be shorter)."""
+    return [list(run_ids[i : i + size]) for i in range(0, len(run_ids), size)]
+
+
+def default_chunk_size(runs: int, workers: int) -> int:
+    """About four tasks per worker (load balance), at most 32 runs each (streaming)."""
+    return max(1, min(32, math.ceil(runs / (4 * max(workers, 1)))))
+
+
+@contextmanager
+def local_pool(workers: int) -> Iterator[concurrent.futures.Executor]:
+    """A process pool of ``workers`` fresh (spawned) processes with single-threaded BLAS."""
+    saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+    for k, v in SINGLE_THREAD_ENV.items():
+        os.environ.setdefault(k, v)
+    try:
+        ctx = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            yield pool
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+@contextmanager
+def dask_executor(address: str, workers: int) -> Iterator[concurrent.futures.Executor]:
+    """A ``concurrent.futures`` executor on a Dask cluster: ``"local"`` starts a LocalCluster."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - depends on the install
+        raise ValueError("--dask needs dask[distributed]: pip install 'ailc_mj[sweep]'") from None
+    if address == "local":
+        with (
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+            Client(cluster) as client,
+        ):
+            yield client.get_executor(pure=False)
+    else:
+        with Client(address) as client:
+            yield client.get_executor(pure=False)
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What :func:`run_sweep` did."""
+
+    runs: int
+    skipped: int
+    seconds: float
+    workers: int
+    executor: str
+
+    @property
+    def runs_per_second(self) -> float:
+        return self.runs / self.seconds if self.seconds > 0 else math.nan
+
+
+def progress_enabled(stream: Any = sys.stderr) -> bool:
+    """A progress bar only on a terminal, and never in CI."""
+    return bool(getattr(stream, "isatty", lambda: False)()) and os.environ.get("CI", "").lower() not in ("1", "true")
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: str | os.PathLike[str],
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    force: bool = False,
+    chunk_size: int | None = None,
+    progress: bool | None = None,
+    on_chunk: Callable[[int, int], None] | None = None,
+) -> SweepReport:
+    """Run every run of ``spec`` not yet in ``out``, storing each chunk as it finishes.
+
+    Args:
+      spec: the sweep.
+      out: the sweep directory (:mod:`ailc_mj.sweep_store`).
+      workers: processes (default: every core); with ``dask="local"`` the LocalCluster's.
+      dask: None (local process pool), ``"local"`` or a scheduler address ``tcp://HOST:PORT``.
+      resume: continue the sweep in ``out``, skipping finished runs.
+      force: overwrite a non-empty ``out`` that is not resumed.
+      chunk_size: runs per task (default :func:`default_chunk_size`).
+      progress: show a progress bar (default: :func:`progress_enabled`).
+      on_chunk: called with (runs done, runs total) after each stored chunk.
+    """
+    workers = workers if workers is not None else (os.cpu_count() or 1)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
+        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    store = SweepStore(out)
+    data = spec.to_dict()
+    done = store.prepare(data, resume=resume, force=force)
+    todo = [r.run for r in spec.expand() if r.run not in done]
+    size = chunk_size or default_chunk_size(len(todo), workers)
+    tasks = chunks(todo, size)
+    show = progress_enabled() if progress is None else progress
+    t0 = time.perf_counter()
+    executor = local_pool(workers) if dask is None else dask_executor(dask, workers)
+    finished = len(done)
+    total = spec.runs
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, initial=finished, unit="run", desc=spec.name, dynamic_ncols=True)
+    try:
+        if tasks:
+            with executor as pool:
+                futures = [pool.submit(run_chunk, data, t) for t in tasks]
+                for fut in concurrent.futures.as_completed(futures):
+                    run_rows, trial_rows = fut.result()
+                    store.write_chunk(run_rows, trial_rows)
+                    finished += len(run_rows)
+                    if bar is not None:
+                        bar.update(len(run_rows))
+                        bar.set_postfix_str(f"points {finished // spec.repetitions}/{spec.points}")
+                    if on_chunk is not None:
+                        on_chunk(finished, total)
+    finally:
+        if bar is not None:
+            bar.close()
+    seconds = time.perf_counter() - t0
+    return SweepReport(
+        runs=len(todo), skipped=len(done), seconds=seconds, workers=workers, executor=dask or "local-pool"
+    )
+
+
+def finish_sweep(
+    spec: SweepSpec, out: str | os.PathLike[str], report: SweepReport | None = None, *, figures: bool = True
+) -> list[str]:
+    """Rebuild the tables from the parts, write ``summary.md`` and the figures; returns the files."""
+    from .sweep_store import rows as table_rows
+    from .sweep_summary import summary_markdown
+
+    store = SweepStore(out)
+    runs, _ = store.finalize()
+    rows = table_rows(runs)
+    md = summary_markdown(
+        spec, rows, seconds=report.seconds if report else None, workers=report.workers if report else 1
+    )
+    (store.out / "summary.md").write_text(md)
+    written = [str(store.out / n) for n in ("runs.parquet", "trials.parquet", "summary.md")]
+    if figures and rows:
+        from .figures import save_sweep_figures
+
+        grid = [(a.key, a.kind == "logspace") for a in spec.grid_axes]
+        mc = bool(spec.random_axes) or spec.repetitions > 1
+        written += [str(p) for p in save_sweep_figures(rows, store.out, grid_axes=grid, monte_carlo=mc, name=spec.name)]
+    return written
+
+
+__all__ = [
+    "SweepReport",
+    "chunks",
+    "dask_executor",
+    "default_chunk_size",
+    "finish_sweep",
+    "local_pool",
+    "progress_enabled",
+    "run_chunk",
+    "run_metrics",
+    "run_sweep",
+]
