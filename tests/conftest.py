@@ -8,6 +8,9 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Before numpy loads: multi-threaded OpenBLAS on the tiny matrices of the identification
+# made runs several times slower on 2 cores (see ailc_mj.sweep).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "models" / "slider_spring_damper.xml"

@@ -1,0 +1,293 @@
+"""Sweeps: spec expansion, lock-step batching, executors, resume, summary, figures.
+
+Tiny sweeps (N = 400, 2 learning updates) keep this file fast; every sweep result is
+checked against an independent path (``run_ailc`` run by run, another executor, an
+uninterrupted sweep), never against itself.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pa = pytest.importorskip("pyarrow")
+
+from ailc_mj.batch import SequentialTrials, run_lockstep  # noqa: E402
+from ailc_mj.cli import main  # noqa: E402
+from ailc_mj.config import with_overrides  # noqa: E402
+from ailc_mj.experiment import build  # noqa: E402
+from ailc_mj.loop import RunStepper  # noqa: E402
+from ailc_mj.mujoco_plant import MujocoPlantBatch  # noqa: E402
+from ailc_mj.sweep import progress_enabled, run_chunk, run_sweep  # noqa: E402
+from ailc_mj.sweep_spec import from_dict, load_spec  # noqa: E402
+from ailc_mj.sweep_store import SweepDirError, SweepStore, read_tables  # noqa: E402
+from ailc_mj.sweep_summary import aggregate  # noqa: E402
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+TINY = {
+    "name": "tiny",
+    "base": "paper-case1",
+    "repetitions": 2,
+    "seed": 7,
+    "set": {"trial.duration": 4.0, "trial.iterations": 2, "plant.noise_std": 1e-4},
+    "axis": [
+        {"key": "controller.zeta0", "values": [0.1, 5.0]},
+        {"key": "controller.mode", "values": ["ailc", "ilc"]},
+        {"key": "plant.omega_n", "uniform": [0.15, 0.3]},
+    ],
+}
+
+
+def _tiny(**changes: object) -> dict:
+    return {**TINY, **changes}
+
+
+def _same_tables(a: pa.Table, b: pa.Table) -> None:
+    assert a.column_names == b.column_names
+    assert a.num_rows == b.num_rows
+    for name in a.column_names:
+        x, y = a.column(name).to_pylist(), b.column(name).to_pylist()
+        if isinstance(x[0], float):
+            np.testing.assert_array_equal(np.array(x, dtype=float), np.array(y, dtype=float), err_msg=name)
+        else:
+            assert x == y, name
+
+
+# --- the spec -----------------------------------------------------------------------------
+
+
+def test_expand_orders_runs_seeds_and_draws() -> None:
+    spec = from_dict(_tiny())
+    runs = spec.expand()
+    assert (spec.points, spec.runs, len(runs)) == (4, 8, 8)
+    assert [r.run for r in runs] == list(range(8))
+    # row-major over the axes as listed: the last grid axis varies fastest
+    assert [dict(r.values)["controller.mode"] for r in runs[::2]] == ["ailc", "ilc", "ailc", "ilc"]
+    assert [dict(r.values)["controller.zeta0"] for r in runs[::2]] == [0.1, 0.1, 5.0, 5.0]
+    # noise seeds: base seed + rep (common random numbers over points)
+    assert [dict(r.values)["trial.seed"] for r in runs] == [0, 1] * 4
+    # random draws: from default_rng([seed, point, rep]), inside the bounds
+    expected = np.random.default_rng([7, 3, 1]).uniform(0.15, 0.3)
+    assert dict(runs[7].values)["plant.omega_n"] == expected
+    assert all(0.15 <= dict(r.values)["plant.omega_n"] <= 0.3 for r in runs)
+    assert spec.config(runs[7]).plant.omega_n == expected
+
+
+def test_logspace_and_linspace_axes() -> None:
+    spec = from_dict(
+        {
+            "base": "paper-case1",
+            "axis": [
+                {"key": "controller.zeta0", "logspace": [0.01, 10.0, 4]},
+                {"key": "controller.lam", "linspace": [0.0, 0.9, 3]},
+            ],
+        }
+    )
+    np.testing.assert_allclose(spec.grid_axes[0].grid(), [0.01, 0.1, 1.0, 10.0], rtol=1e-12)
+    np.testing.assert_allclose(spec.grid_axes[1].grid(), [0.0, 0.45, 0.9], rtol=1e-12)
+    assert spec.runs == 12
+
+
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [
+        ({"axis": []}, "needs base"),
+        ({"base": "paper-case1", "repetitions": 0}, "repetitions must be an integer >= 1, got 0"),
+        ({"base": "paper-case1", "axis": [{"key": "controller.lam", "values": [0.5, 1.5]}]}, "controller.lam"),
+        ({"base": "paper-case1", "axis": [{"key": "plant.zeta", "uniform": [0.5, 0.1]}]}, "lo < hi"),
+        ({"base": "paper-case1", "axis": [{"key": "plant.zeta", "logspace": [0.0, 1.0, 3]}]}, "positive endpoints"),
+        ({"base": "paper-case1", "axis": [{"key": "plant.zeta", "range": [0, 1]}]}, "exactly one of"),
+        ({"base": "paper-case1", "axis": [{"key": "plant.zetta", "values": [0.1]}]}, "unknown key plant.zetta"),
+        ({"base": "no-such-preset"}, "unknown preset"),
+        ({"base": "paper-case1", "bogus": 1}, "unknown sweep key 'bogus'"),
+    ],
+)
+def test_bad_specs_name_the_problem(data: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):  # SweepSpecError or ConfigError, both ValueErrors
+        from_dict(data)
+
+
+def test_load_spec_with_toml_base(tmp_path: Path) -> None:
+    (tmp_path / "base.toml").write_text('preset = "paper-case2"\n[trial]\niterations = 3\n')
+    (tmp_path / "s.toml").write_text('base = "base.toml"\n[[axis]]\nkey = "controller.lam"\nvalues = [0.5, 0.9]\n')
+    spec = load_spec(tmp_path / "s.toml")
+    assert spec.name == "s" and spec.base_config.trial.iterations == 3
+    assert spec.base_config.controller.zeta0 == 0.08
+
+
+# --- lock step and batched rollouts --------------------------------------------------------
+
+
+def test_batched_lockstep_equals_run_ailc_run_by_run() -> None:
+    base = with_overrides(from_dict(_tiny()).base_config, {"trial.iterations": 4})
+    cfgs = [
+        with_overrides(base, {"plant.zeta": z, "controller.mode": m, "trial.seed": s})
+        for z, m, s in [(0.1, "ailc", 0), (0.3, "ailc", 1), (0.1, "ilc", 2), (0.05, "ilc", 3)]
+    ]
+    # runs that stop early must drop out without disturbing the others: deadbeat ILC from
+    # [5, 5] diverges at trial 2, deadbeat AILC without noise converges at trial 2
+    deadbeat = {"controller.lam": 0.0, "plant.noise_std": 0.0}
+    cfgs.append(with_overrides(base, {**deadbeat, "controller.mode": "ilc"}))
+    cfgs.append(with_overrides(base, deadbeat))
+    alone = [build(c).run() for c in cfgs]
+    exps = [build(c) for c in cfgs]
+    steppers = [
+        RunStepper(e.problem, e.law, options=e.options, seed=e.config.trial.seed, true_params=e.true_params)
+        for e in exps
+    ]
+    together = run_lockstep(steppers, MujocoPlantBatch([e.plant for e in exps]))
+    assert [s.status.value for s in alone[-2:]] == ["diverged", "converged"]
+    assert {len(s.records) for s in alone} == {3, 5}
+    for a, b in zip(alone, together, strict=True):
+        assert (a.status, a.message, a.best_k) == (b.status, b.message, b.best_k)
+        for name in ("u", "y", "e", "position", "velocity"):
+            np.testing.assert_array_equal(a.stack(name), b.stack(name))
+        np.testing.assert_array_equal([r.estimate for r in a.records], [r.estimate for r in b.records])
+
+
+def test_sequential_trials_equal_run_ailc_for_linear_plants() -> None:
+    base = with_overrides(from_dict(_tiny()).base_config, {"plant.kind": "linear"})
+    cfgs = [with_overrides(base, {"plant.zeta": z}) for z in (0.1, 0.4)]
+    alone = [build(c).run() for c in cfgs]
+    exps = [build(c) for c in cfgs]
+    steppers = [RunStepper(e.problem, e.law, options=e.options, true_params=e.true_params) for e in exps]
+    for a, b in zip(alone, run_lockstep(steppers, SequentialTrials([e.plant for e in exps])), strict=True):
+        np.testing.assert_array_equal(a.stack("y"), b.stack("y"))
+
+
+def test_run_chunk_row_equals_the_run_of_its_config() -> None:
+    spec = from_dict(_tiny())
+    run_rows, trial_rows = run_chunk(spec.to_dict(), [5, 2])
+    assert [r["run"] for r in run_rows] == [5, 2]
+    sol = build(spec.config(spec.expand()[5])).run()
+    assert run_rows[0]["status"] == sol.status.value
+    assert run_rows[0]["rms_final"] == sol.records[-1].rms_error
+    assert run_rows[0]["zeta_hat"] == sol.records[-1].estimate[0]
+    mine = [t for t in trial_rows if t["run"] == 5]
+    assert [t["rms_error"] for t in mine] == [r.rms_error for r in sol.records]
+    assert "trial_seconds" not in mine[0]  # wall times would make tables executor-dependent
+
+
+# --- executors, storage, resume ------------------------------------------------------------
+
+
+def test_dask_local_gives_the_local_pool_table(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    spec = from_dict(_tiny())
+    run_sweep(spec, tmp_path / "pool", workers=2, chunk_size=3, progress=False)
+    run_sweep(spec, tmp_path / "dask", workers=2, chunk_size=2, dask="local", progress=False)
+    a = SweepStore(tmp_path / "pool").finalize()
+    b = SweepStore(tmp_path / "dask").finalize()
+    assert a[0].num_rows == 8 and a[1].num_rows == 8 * 3
+    _same_tables(a[0], b[0])
+    _same_tables(a[1], b[1])
+
+
+def test_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path: Path) -> None:
+    spec_path = tmp_path / "tiny.toml"
+    spec_path.write_text(
+        'name = "tiny"\nbase = "paper-case1"\nrepetitions = 2\nseed = 7\n'
+        '[set]\n"trial.duration" = 4.0\n"trial.iterations" = 2\n"plant.noise_std" = 1e-4\n'
+        '[[axis]]\nkey = "controller.zeta0"\nvalues = [0.1, 5.0]\n'
+        '[[axis]]\nkey = "controller.mode"\nvalues = ["ailc", "ilc"]\n'
+        '[[axis]]\nkey = "plant.omega_n"\nuniform = [0.15, 0.3]\n'
+    )
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""), "CI": "true"}
+    cmd = [sys.executable, "-m", "ailc_mj.cli", "sweep", str(spec_path), "--out", str(out), "--workers", "1"]
+    proc = subprocess.Popen([*cmd, "--chunk-size", "1"], env=env, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list((out / "parts").glob("runs-*.parquet"))) < 2:
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.monotonic() < deadline, "no chunk finished in time"
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its pool: the group we started
+        proc.wait()
+    store = SweepStore(out)
+    done = store.done_runs()
+    assert 2 <= len(done) < 8
+    assert main(["sweep", str(spec_path), "--out", str(out), "--resume", "--workers", "2", "--no-figures"]) == 0
+    full = tmp_path / "full"
+    assert main(["sweep", str(spec_path), "--out", str(full), "--workers", "2", "--no-figures"]) == 0
+    a, b = read_tables(out), read_tables(full)
+    _same_tables(a[0], b[0])
+    _same_tables(a[1], b[1])
+    # resuming a finished sweep runs nothing and changes nothing
+    assert main(["sweep", str(spec_path), "--out", str(full), "--resume", "--no-figures"]) == 0
+    _same_tables(read_tables(full)[0], b[0])
+
+
+def test_output_dir_guards(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = from_dict(_tiny(repetitions=1, axis=TINY["axis"][:1]))
+    run_sweep(spec, tmp_path / "s", workers=1, progress=False)
+    with pytest.raises(SweepDirError, match="is not empty; pass --resume"):
+        run_sweep(spec, tmp_path / "s", workers=1, progress=False)
+    other = from_dict(_tiny(repetitions=1, axis=TINY["axis"][1:2]))
+    with pytest.raises(SweepDirError, match="the spec differs"):
+        run_sweep(other, tmp_path / "s", workers=1, resume=True, progress=False)
+    with pytest.raises(SweepDirError, match="holds no sweep"):
+        run_sweep(spec, tmp_path / "empty", workers=1, resume=True, progress=False)
+    with pytest.raises(ValueError, match="workers must be an integer >= 1, got 0"):
+        run_sweep(spec, tmp_path / "w", workers=0, progress=False)
+    (tmp_path / "bad.toml").write_text('base = "paper-case1"\nrepetitions = -1\n')
+    assert main(["sweep", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "x")]) == 2
+    assert "repetitions must be an integer >= 1, got -1" in capsys.readouterr().err
+
+
+def test_cli_sweep_writes_tables_summary_and_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec_path = tmp_path / "map.toml"
+    spec_path.write_text(
+        'base = "paper-case1"\n[set]\n"trial.duration" = 4.0\n"trial.iterations" = 1\n'
+        '[[axis]]\nkey = "controller.zeta0"\nlogspace = [0.1, 1.0, 2]\n'
+        '[[axis]]\nkey = "controller.omega_n0"\nlogspace = [0.1, 1.0, 2]\n'
+    )
+    assert main(["sweep", str(spec_path), "--out", str(tmp_path / "o"), "--workers", "1"]) == 0
+    assert "4 runs in" in capsys.readouterr().out
+    runs, trials = read_tables(tmp_path / "o")
+    assert runs.num_rows == 4 and trials.num_rows == 8
+    md = (tmp_path / "o" / "summary.md").read_text()
+    assert "## By grid point" in md and "controller.omega_n0" in md
+    for name in ("heatmap_rms_final", "heatmap_frac_diverged", "heatmap_trials_to_converge"):
+        assert (tmp_path / "o" / f"{name}.png").stat().st_size > 1000
+
+
+# --- summary, progress ---------------------------------------------------------------------
+
+
+def test_aggregate_fractions_and_medians() -> None:
+    rows = [
+        {"a": 1, "status": "converged", "rms_final": 1.0, "id_error": 0.1},
+        {"a": 1, "status": "diverged", "rms_final": 3.0, "id_error": math.nan},
+        {"a": 1, "status": "converged", "rms_final": 2.0, "id_error": 0.3},
+        {"a": 2, "status": "max_iterations", "rms_final": 5.0, "id_error": 0.0},
+    ]
+    agg = aggregate(rows, ["a"])
+    assert [g["a"] for g in agg] == [1, 2]
+    assert agg[0]["n"] == 3
+    assert agg[0]["frac_converged"] == pytest.approx(2 / 3) and agg[0]["frac_diverged"] == pytest.approx(1 / 3)
+    assert agg[0]["median_rms_final"] == 2.0
+    assert agg[0]["median_id_error"] == pytest.approx(0.2)  # NaN skipped
+    assert math.isnan(agg[1]["median_trials_to_converge"])
+
+
+def test_progress_is_quiet_off_a_terminal_and_in_ci(monkeypatch: pytest.MonkeyPatch) -> None:
+    class Tty:
+        def isatty(self) -> bool:
+            return True
+
+    monkeypatch.delenv("CI", raising=False)
+    assert progress_enabled(Tty())
+    assert not progress_enabled(object())
+    monkeypatch.setenv("CI", "true")
+    assert not progress_enabled(Tty())
