@@ -140,8 +140,8 @@ def chunks(run_ids: Sequence[int], size: int) -> list[list[int]]:
 
 
 def default_chunk_size(runs: int, workers: int) -> int:
-    """About four tasks per worker (load balance), at most 32 runs each (streaming)."""
-    return max(1, min(32, math.ceil(runs / (4 * max(workers, 1)))))
+    """About eight tasks per worker (load balance), at most 32 runs each (streaming)."""
+    return max(1, min(32, math.ceil(runs / (8 * max(workers, 1)))))
 
 
 @contextmanager
