@@ -39,6 +39,13 @@ def _cell_value(members: Sequence[dict[str, Any]], value: str) -> float:
     return float(np.median(v)) if v.size else math.nan
 
 
+def _short(v: float) -> str:
+    """A cell label of at most four characters."""
+    if abs(v) >= 1e3 or (v != 0 and abs(v) < 1e-2):
+        return f"{v:.0e}".replace("e+0", "e").replace("e-0", "e-")
+    return f"{v:.0f}" if abs(v) >= 100 else f"{v:.2g}"
+
+
 def sweep_heatmap(
     rows: Sequence[dict[str, Any]],
     *,
@@ -91,7 +98,7 @@ def sweep_heatmap(
             for j in range(len(xs)):
                 v = grid[i, j]
                 if np.isfinite(v):
-                    ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=7, color="w")
+                    ax.text(j, i, _short(v), ha="center", va="center", fontsize=7, color="w")
     axs[0][0].set_ylabel(y + (" (log grid)" if log_y else ""))
     if mesh is not None:
         fig.colorbar(mesh, ax=axs[0].tolist(), label=label or value)
