@@ -22,7 +22,10 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # this process's in-process CLI figure, like the workers
 
 import argparse
+import contextlib
+import io
 import json
+import resource
 import shutil
 import statistics
 import subprocess
@@ -62,12 +65,19 @@ def config_toml(config: Any) -> str:
     return "\n".join(lines) + "\n"
 
 
-def time_sweep(spec: Any, out: Path, workers: int) -> float:
+def cpu_seconds() -> float:
+    """User + system CPU time of this process and its finished children (pool workers, subprocesses)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def time_sweep(spec: Any, out: Path, workers: int) -> tuple[float, float]:
+    """(wall s, CPU s) of one sweep into a fresh ``out``."""
     shutil.rmtree(out, ignore_errors=True)
-    t0 = time.perf_counter()
+    c0, t0 = cpu_seconds(), time.perf_counter()
     report = run_sweep(spec, out, workers=workers, progress=False)
     finish_sweep(spec, out, report, figures=False)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, cpu_seconds() - c0
 
 
 def main() -> int:
@@ -83,12 +93,19 @@ def main() -> int:
     print(f"{spec.runs} runs ({spec.name}), {os.cpu_count()} cores, load average {os.getloadavg()}")
 
     times: dict[int, list[float]] = {1: [], 2: []}
+    cpus: dict[int, list[float]] = {1: [], 2: []}
     for rep in range(args.repeats):
         for workers in (1, 2):
-            t = time_sweep(spec, scratch / f"sweep{workers}", workers)
+            t, c = time_sweep(spec, scratch / f"sweep{workers}", workers)
             times[workers].append(t)
-            print(f"  repeat {rep}: sweep, {workers} worker(s): {t:.2f} s", flush=True)
+            cpus[workers].append(c)
+            load = os.getloadavg()[0]
+            print(
+                f"  repeat {rep}: sweep, {workers} worker(s): {t:.2f} s wall, {c:.1f} s CPU (load {load:.1f})",
+                flush=True,
+            )
     t1, t2 = statistics.median(times[1]), statistics.median(times[2])
+    c1, c2 = statistics.median(cpus[1]), statistics.median(cpus[2])
 
     step = max(1, len(runs) // args.sample)
     sample = runs[::step][: args.sample]
@@ -104,8 +121,10 @@ def main() -> int:
     env_user["PYTHONPATH"] = str(ROOT / "src")
     env_one = {**env_user, "OPENBLAS_NUM_THREADS": "1"}
     per_run: dict[str, float] = {}
+    cpu_run: dict[str, float] = {}
     for label, env in (("subprocess, BLAS as is", env_user), ("subprocess, OPENBLAS_NUM_THREADS=1", env_one)):
         ts = []
+        c0 = cpu_seconds()
         for p in paths:
             out = scratch / "one" / p.stem
             shutil.rmtree(out, ignore_errors=True)
@@ -114,26 +133,33 @@ def main() -> int:
             subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
             ts.append(time.perf_counter() - t0)
         per_run[label] = statistics.median(ts)
-        print(f"  one by one, {label}: median {per_run[label]:.3f} s per run", flush=True)
+        cpu_run[label] = (cpu_seconds() - c0) / len(paths)
+        print(f"  one by one, {label}: median {per_run[label]:.3f} s per run (load {os.getloadavg()[0]:.1f})")
     ts = []
+    c0 = cpu_seconds()
     for p in paths:
         out = scratch / "inproc" / p.stem
         shutil.rmtree(out, ignore_errors=True)
         t0 = time.perf_counter()
-        cli_main(["run", "--config", str(p), "--out", str(out), "--quiet"])
+        with contextlib.redirect_stdout(io.StringIO()):
+            cli_main(["run", "--config", str(p), "--out", str(out), "--quiet"])
         ts.append(time.perf_counter() - t0)
-    per_run["in-process cli.main per run"] = statistics.median(ts)
-    print(f"  one by one, in-process cli.main: median {per_run['in-process cli.main per run']:.3f} s per run")
+    label = "in-process cli.main per run"
+    per_run[label] = statistics.median(ts)
+    cpu_run[label] = (cpu_seconds() - c0) / len(paths)
+    print(f"  one by one, in-process cli.main: median {per_run[label]:.3f} s per run")
 
     n = spec.runs
     print()
-    print(f"| path | wall for {n} runs [s] | runs/s | 2-worker sweep is faster by |")
-    print("|---|---|---|---|")
-    print(f"| sweep, batched, 1 worker (median of {args.repeats}) | {t1:.1f} | {n / t1:.1f} | {t1 / t2:.2f}x |")
-    print(f"| sweep, batched, 2 workers (median of {args.repeats}) | {t2:.1f} | {n / t2:.1f} | 1.00x |")
-    for label, t in per_run.items():
-        total = t * n
-        print(f"| one by one, {label} ({len(paths)} sampled, x {n}) | {total:.1f} | {1 / t:.1f} | {total / t2:.2f}x |")
+    print(f"| path | wall for {n} runs [s] | runs/s | CPU per run [s] | 2-worker sweep is faster by |")
+    print("|---|---|---|---|---|")
+    rows = [
+        (f"sweep, batched, 1 worker (median of {args.repeats})", t1, c1 / n),
+        (f"sweep, batched, 2 workers (median of {args.repeats})", t2, c2 / n),
+    ]
+    rows += [(f"one by one, {k} ({len(paths)} sampled, x {n})", v * n, cpu_run[k]) for k, v in per_run.items()]
+    for label, total, cpu in rows:
+        print(f"| {label} | {total:.1f} | {n / total:.1f} | {cpu:.3f} | {total / t2:.2f}x |")
     print()
     print(f"speedup 2 workers vs 1: {t1 / t2:.2f}x (target >= 1.7x)")
     worst = min(per_run.values()) * n
