@@ -279,7 +279,11 @@ def finish_sweep(
     runs, _ = store.finalize()
     rows = table_rows(runs)
     md = summary_markdown(
-        spec, rows, seconds=report.seconds if report else None, workers=report.workers if report else 1
+        spec,
+        rows,
+        seconds=report.seconds if report else None,
+        workers=report.workers if report else 1,
+        ran=report.runs if report else None,
     )
     (store.out / "summary.md").write_text(md)
     written = [str(store.out / n) for n in ("runs.parquet", "trials.parquet", "summary.md")]

@@ -61,7 +61,14 @@ def markdown_table(rows: Sequence[Row], cols: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
-def summary_markdown(spec: SweepSpec, rows: Sequence[Row], *, seconds: float | None = None, workers: int = 1) -> str:
+def summary_markdown(
+    spec: SweepSpec,
+    rows: Sequence[Row],
+    *,
+    seconds: float | None = None,
+    workers: int = 1,
+    ran: int | None = None,
+) -> str:
     """``summary.md``: the sweep, overall outcome, per-axis marginals, per-point table."""
     grid = [a.key for a in spec.grid_axes]
     head = [
@@ -73,8 +80,8 @@ def summary_markdown(spec: SweepSpec, rows: Sequence[Row], *, seconds: float | N
     if spec.random_axes:
         drawn = ", ".join(f"`{a.key}` {a.kind}{list(a.args)}" for a in spec.random_axes)
         head.append(f"Random axes (one draw per run, seed {spec.seed}): {drawn}.")
-    if seconds is not None and rows:
-        head.append(f"This invocation: {seconds:.1f} s wall on {workers} worker(s).")
+    if seconds is not None and ran:
+        head.append(f"This invocation ran {ran} of them in {seconds:.1f} s wall on {workers} worker(s).")
     head.append("")
     head.append(
         "Metrics per run: `rms_final` final error RMS (m); `rms_ratio` final / first trial's RMS; "
