@@ -291,3 +291,23 @@ def test_progress_is_quiet_off_a_terminal_and_in_ci(monkeypatch: pytest.MonkeyPa
     assert not progress_enabled(object())
     monkeypatch.setenv("CI", "true")
     assert not progress_enabled(Tty())
+
+
+def test_contacts_are_skipped_only_where_none_can_happen(model_path: Path, tmp_path: Path) -> None:
+    import mujoco
+
+    from ailc_mj.mujoco_plant import MujocoPlant
+
+    plant = MujocoPlant(model_path, dt=0.01)
+    assert plant._model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    # the same rollout with collision detection on: bit-identical (no contact was possible)
+    u = np.sin(np.linspace(0.0, 20.0, 300))
+    fast = plant.run_trial(u, x0=np.array([0.1, 0.0]), rng=np.random.default_rng(0))
+    plant._model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    full = plant.run_trial(u, x0=np.array([0.1, 0.0]), rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(fast.y, full.y)
+    # a slider whose box may touch the floor keeps collision detection
+    touching = tmp_path / "touch.xml"
+    touching.write_text(model_path.read_text().replace('contype="0" conaffinity="0"', 'contype="1" conaffinity="1"'))
+    plant = MujocoPlant(touching, dt=0.01)
+    assert not plant._model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT

@@ -46,6 +46,18 @@ _BAD_WARNINGS = (
 )
 
 
+def _can_collide(model: mujoco.MjModel) -> bool:
+    """True if any contact is possible: explicit pairs, flexes, or two geoms on different
+    bodies whose contype/conaffinity bits match (MuJoCo's collision filter)."""
+    if model.npair > 0 or model.nflex > 0:
+        return True
+    ct = model.geom_contype.astype(np.int64)
+    ca = model.geom_conaffinity.astype(np.int64)
+    body = model.geom_bodyid
+    match = ((ct[:, None] & ca[None, :]) != 0) | ((ca[:, None] & ct[None, :]) != 0)
+    return bool(np.any(match & (body[:, None] != body[None, :])))
+
+
 class PlantConfigError(ValueError):
     """The MJCF file or the plant settings cannot make the plant this tool needs."""
 
@@ -170,6 +182,11 @@ class MujocoPlant:
         if noise_std is not None and not (math.isfinite(noise_std) and noise_std >= 0):
             raise PlantConfigError(f"plant.noise_std must be >= 0 m, got {noise_std}")
         self._noise_std = float(model.sensor_noise[self._sensor] if noise_std is None else noise_std)
+        if not _can_collide(model):
+            # No geom pair passes the contype/conaffinity filter and there are no explicit
+            # pairs or flexes: collision detection can never find a contact, so skipping it
+            # changes nothing but the cost (about a fifth of an RK4 step of this model).
+            model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         self._data = mujoco.MjData(model)
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
