@@ -233,7 +233,11 @@ def run_sweep(
     store = SweepStore(out)
     data = spec.to_dict()
     done = store.prepare(data, resume=resume, force=force)
-    todo = [r.run for r in spec.expand() if r.run not in done]
+    every = spec.expand()
+    todo = [r.run for r in every if r.run not in done]
+    per_point = [0] * spec.points  # finished runs of each point, for "points done"
+    for r in every:
+        per_point[r.point] += r.run in done
     size = chunk_size or default_chunk_size(len(todo), workers)
     tasks = chunks(todo, size)
     show = progress_enabled() if progress is None else progress
@@ -254,9 +258,12 @@ def run_sweep(
                     run_rows, trial_rows = fut.result()
                     store.write_chunk(run_rows, trial_rows)
                     finished += len(run_rows)
+                    for row in run_rows:
+                        per_point[row["point"]] += 1
                     if bar is not None:
+                        full = sum(c == spec.repetitions for c in per_point)
+                        bar.set_postfix_str(f"points {full}/{spec.points}", refresh=False)
                         bar.update(len(run_rows))
-                        bar.set_postfix_str(f"points {finished // spec.repetitions}/{spec.points}")
                     if on_chunk is not None:
                         on_chunk(finished, total)
     finally:
