@@ -111,7 +111,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     files = finish_sweep(spec, args.out, report, figures=not args.no_figures)
     print(
         f"{report.runs} runs in {report.seconds:.1f} s ({report.runs_per_second:.2f} runs/s, {report.executor}, "
-        f"{report.workers} workers); {report.skipped} already done"
+        f"{report.workers or 'its'} workers); {report.skipped} already done"
     )
     print("wrote " + ", ".join(files))
     return 0

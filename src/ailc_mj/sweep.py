@@ -182,12 +182,12 @@ def dask_executor(address: str, workers: int) -> Iterator[concurrent.futures.Exe
 
 @dataclass(frozen=True)
 class SweepReport:
-    """What :func:`run_sweep` did."""
+    """What :func:`run_sweep` did (``workers`` is None on an existing Dask cluster: its own)."""
 
     runs: int
     skipped: int
     seconds: float
-    workers: int
+    workers: int | None
     executor: str
 
     @property
@@ -271,7 +271,11 @@ def run_sweep(
             bar.close()
     seconds = time.perf_counter() - t0
     return SweepReport(
-        runs=len(todo), skipped=len(done), seconds=seconds, workers=workers, executor=dask or "local-pool"
+        runs=len(todo),
+        skipped=len(done),
+        seconds=seconds,
+        workers=None if dask not in (None, "local") else workers,
+        executor=dask or "local-pool",
     )
 
 
@@ -289,7 +293,7 @@ def finish_sweep(
         spec,
         rows,
         seconds=report.seconds if report else None,
-        workers=report.workers if report else 1,
+        workers=report.workers if report else None,
         ran=report.runs if report else None,
     )
     (store.out / "summary.md").write_text(md)

@@ -66,7 +66,7 @@ def summary_markdown(
     rows: Sequence[Row],
     *,
     seconds: float | None = None,
-    workers: int = 1,
+    workers: int | None = None,
     ran: int | None = None,
 ) -> str:
     """``summary.md``: the sweep, overall outcome, per-axis marginals, per-point table."""
@@ -81,7 +81,8 @@ def summary_markdown(
         drawn = ", ".join(f"`{a.key}` {a.kind}{list(a.args)}" for a in spec.random_axes)
         head.append(f"Random axes (one draw per run, seed {spec.seed}): {drawn}.")
     if seconds is not None and ran:
-        head.append(f"This invocation ran {ran} of them in {seconds:.1f} s wall on {workers} worker(s).")
+        on = f" on {workers} worker(s)" if workers else ""
+        head.append(f"This invocation ran {ran} of them in {seconds:.1f} s wall{on}.")
     head.append("")
     head.append(
         "Metrics per run: `rms_final` final error RMS (m); `rms_ratio` final / first trial's RMS; "
