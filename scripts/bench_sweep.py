@@ -95,7 +95,7 @@ def main() -> int:
     times: dict[int, list[float]] = {1: [], 2: []}
     cpus: dict[int, list[float]] = {1: [], 2: []}
     for rep in range(args.repeats):
-        for workers in (1, 2):
+        for workers in (1, 2) if rep % 2 == 0 else (2, 1):  # alternate, so drifting load hits both
             t, c = time_sweep(spec, scratch / f"sweep{workers}", workers)
             times[workers].append(t)
             cpus[workers].append(c)

@@ -148,7 +148,7 @@ def make_parser() -> argparse.ArgumentParser:
     sw.add_argument("--dask", help="run on Dask: a scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster")
     sw.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping finished runs")
     sw.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
-    sw.add_argument("--chunk-size", dest="chunk_size", type=int, help="runs per task (default: ~8 tasks per worker)")
+    sw.add_argument("--chunk-size", dest="chunk_size", type=int, help="runs per task (default: ~16 tasks per worker)")
     sw.add_argument("--no-figures", dest="no_figures", action="store_true", help="skip the heat maps and histograms")
     sw.set_defaults(func=cmd_sweep)
     presets = sub.add_parser("presets", help="list the presets")

@@ -140,8 +140,9 @@ def chunks(run_ids: Sequence[int], size: int) -> list[list[int]]:
 
 
 def default_chunk_size(runs: int, workers: int) -> int:
-    """About eight tasks per worker (load balance), at most 32 runs each (streaming)."""
-    return max(1, min(32, math.ceil(runs / (8 * max(workers, 1)))))
+    """About sixteen tasks per worker (a short tail: the last tasks finish together), at
+    most 32 runs each (streaming); the batched rollout gains little from larger chunks."""
+    return max(1, min(32, math.ceil(runs / (16 * max(workers, 1)))))
 
 
 @contextmanager
