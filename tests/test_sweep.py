@@ -258,8 +258,10 @@ def test_cli_sweep_writes_tables_summary_and_figures(tmp_path: Path, capsys: pyt
     assert runs.num_rows == 4 and trials.num_rows == 8
     md = (tmp_path / "o" / "summary.md").read_text()
     assert "## By grid point" in md and "controller.omega_n0" in md
-    for name in ("heatmap_rms_final", "heatmap_frac_diverged", "heatmap_trials_to_converge"):
+    for name in ("heatmap_rms_final", "heatmap_rms_ratio", "heatmap_frac_diverged"):
         assert (tmp_path / "o" / f"{name}.png").stat().st_size > 1000
+    assert runs.column("status").to_pylist() == ["max_iterations"] * 4
+    assert not (tmp_path / "o" / "heatmap_trials_to_converge.png").exists()  # no run converged: no empty map
 
 
 # --- summary, progress ---------------------------------------------------------------------

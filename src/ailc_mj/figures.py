@@ -125,6 +125,7 @@ def id_error_histogram(
             if v.size:
                 ax.hist(v, bins=bins, alpha=0.6, label=None if g is None else f"{by} = {g}")
         ax.set_xlabel(f"{col}  (hat - true) / true")
+        ax.tick_params(axis="x", labelrotation=30)
         ax.set_ylabel("runs")
         if by:
             ax.legend(fontsize=7)
@@ -156,6 +157,10 @@ def save_sweep_figures(
         (x, lx), (y, ly) = grid_axes[0], grid_axes[1]
         facet = grid_axes[2][0] if len(grid_axes) > 2 else None
         for value, (label, log_color) in SWEEP_MAPS.items():
+            if not value.startswith("frac_") and not any(
+                isinstance(r[value], (int, float)) and math.isfinite(r[value]) for r in rows
+            ):
+                continue  # e.g. no run converged: an empty map says nothing
             fig = sweep_heatmap(
                 rows,
                 x=x,
