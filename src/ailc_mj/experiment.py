@@ -11,7 +11,7 @@ import numpy as np
 from .config import ConfigError, ExperimentConfig, resolve_model_path
 from .identification import IdentificationOptions
 from .laws import ArimotoLaw, FilteredLaw, InverseLaw, LearningLaw, NormOptimalLaw
-from .loop import LoopOptions, Observer, Problem, Solution, TrialRecord, run_ailc
+from .loop import LoopOptions, Observer, Problem, RunStepper, Solution, TrialRecord, run_ailc
 from .model import Array, SpringMassDamper
 from .plant import LinearPlant, Plant
 from .reference import reference
@@ -46,6 +46,19 @@ class Experiment:
             initial_input=self.initial_input,
             observers=observers,
             history=history,
+        )
+
+    def stepper(self, observers: Sequence[Observer] = ()) -> RunStepper:
+        """The run as a :class:`ailc_mj.loop.RunStepper`, for lock-step drivers (batched trials)."""
+        return RunStepper(
+            self.problem,
+            self.law,
+            options=self.options,
+            seed=self.config.trial.seed,
+            true_params=self.true_params,
+            initial_input=self.initial_input,
+            observers=observers,
+            limits=self.plant.ctrlrange,
         )
 
 
