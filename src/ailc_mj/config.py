@@ -307,15 +307,20 @@ def from_dict(
     return ExperimentConfig(**sections, name=str(data.get("name", name)), base_dir=base_dir)
 
 
+def read_toml(path: Path, what: str, error: type[ValueError] = ConfigError) -> dict[str, Any]:
+    """The tables of a TOML file; ``error`` names ``what`` when it is missing or malformed."""
+    if not path.is_file():
+        raise error(f"{what} {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+
+
 def load_toml(path: str | Path) -> ExperimentConfig:
     """Read a TOML config file (sections [plant], [controller], [trial])."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"config file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "config file")
     preset = data.pop("preset", None)
     base = preset_config(preset) if preset is not None else None
     return from_dict(data, name=data.get("name", path.stem), base_dir=str(path.parent.resolve()), base=base)

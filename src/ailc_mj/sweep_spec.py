@@ -37,14 +37,13 @@ from __future__ import annotations
 
 import itertools
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .config import ConfigError, ExperimentConfig, load_toml, preset_config, with_overrides
+from .config import ConfigError, ExperimentConfig, load_toml, preset_config, read_toml, with_overrides
 
 GRID_KINDS = ("values", "linspace", "logspace")
 RANDOM_KINDS = ("uniform", "loguniform")
@@ -263,12 +262,7 @@ def from_dict(data: dict[str, Any], *, name: str = "sweep", base_dir: str | None
 def load_spec(path: str | Path) -> SweepSpec:
     """Read a sweep spec TOML file."""
     path = Path(path)
-    if not path.is_file():
-        raise SweepSpecError(f"sweep spec {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepSpecError(f"sweep spec {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "sweep spec", SweepSpecError)
     return from_dict(data, name=path.stem, base_dir=str(path.parent.resolve()))
 
 
