@@ -187,3 +187,24 @@ def test_error_filtered_inverse_certificate_vs_dense(n: int) -> None:
     u, e = rng.standard_normal(n), rng.standard_normal(n)
     ref = u + 0.5 * np.linalg.solve(ghat, q @ e)
     np.testing.assert_allclose(up(u, e), ref, atol=1e-9 * np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("w", [1e-6, 1e-8])
+def test_norm_optimal_stationary_filters_match_the_plain_recursion(w: float) -> None:
+    """At N = 600 most steps use the stationary-gain filters; they equal the plain recursion."""
+    import dataclasses
+
+    n = 600
+    up = NormOptimalLaw(weight_input=w).prepare(HAT)
+    gains = up._riccati(n)
+    assert 100 < gains.stationary < n  # the filter path and the time-varying tail both run
+    e = np.random.default_rng(6).standard_normal(n)
+    fast = up.learn(e)
+    plain = NormOptimalLaw(weight_input=w).prepare(HAT)
+    plain._gains[n] = dataclasses.replace(plain._riccati(n), stationary=0)  # every step by the loop
+    # both are O(N) recursions of the same numbers: rounding only (measured ~1e-15)
+    np.testing.assert_allclose(fast, plain.learn(e), rtol=0, atol=1e-12 * np.max(np.abs(fast)))
+    if w >= 1e-6:  # the dense normal equations are accurate enough here (cond * eps ~ 1e-8)
+        g = lifted.lifted_matrix(HAT, n)
+        ref = np.linalg.solve(g.T @ g + w * np.eye(n), g.T @ e)
+        np.testing.assert_allclose(fast, ref, atol=1e-6 * np.max(np.abs(ref)))

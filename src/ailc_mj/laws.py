@@ -231,14 +231,35 @@ class NormOptimalLaw:
 
 
 @dataclass(frozen=True, eq=False)
+class _Gains:
+    """The norm-optimal update's Riccati gains for one N, and its stationary filters."""
+
+    k: Array
+    g: Array
+    a: Array
+    stationary: int
+    backward: DiscreteModel
+    forward: list[DiscreteModel]
+    k_inf: Array
+    a_list: list
+    k_list: list
+
+
+@dataclass(frozen=True, eq=False)
 class _NormOptimalUpdate:
     model: DiscreteModel
     w: float
-    _gains: dict[int, tuple[Array, Array, Array]] = field(default_factory=dict, repr=False)
-    _lists: dict[int, tuple[list, list]] = field(default_factory=dict, repr=False)
+    _gains: dict[int, _Gains] = field(default_factory=dict, repr=False)
 
-    def _riccati(self, n: int) -> tuple[Array, Array, Array]:
-        """Per step ``i = 0..n-1``: ``K_i`` (n x 2), ``Theta / d_i`` (n x 2), ``Phi - Theta K_i`` (n x 2 x 2)."""
+    def _riccati(self, n: int) -> _Gains:
+        """The backward Riccati recursion's gains for ``n`` steps (cached per n).
+
+        Run from the end, the recursion converges to its stationary solution: once ``P``
+        stops changing (to rounding), the remaining (earlier) steps all have the stationary
+        gains, so they are filled in rather than iterated; ``stationary`` is the first index
+        whose gains differ from step 0's. For this plant that leaves a tail of tens of steps
+        (measured: 26 at w = 1e-8, 75 at 1e-6, 767 at 1e-2 for N = 1000).
+        """
         if n in self._gains:
             return self._gains[n]
         phi, th, c = self.model.phi, self.model.theta, self.model.c
@@ -254,37 +275,71 @@ class _NormOptimalUpdate:
             k_all[i] = k
             g_all[i] = th / d
             a_all[i] = phi - np.outer(th, k)
-            p = ctc + phi.T @ p @ phi - d * np.outer(k, k)
-            p = 0.5 * (p + p.T)
-        self._gains[n] = (k_all, g_all, a_all)
-        # the per-sample loops below run on Python floats: convert the gains once per N
-        self._lists[n] = (a_all.tolist(), k_all.tolist())
-        return self._gains[n]
+            p_new = ctc + phi.T @ p @ phi - d * np.outer(k, k)
+            p_new = 0.5 * (p_new + p_new.T)
+            if i < n - 1 and np.array_equal(p_new, p):
+                k_all[:i], g_all[:i], a_all[:i] = k, th / d, a_all[i]
+                break
+            p = p_new
+        scale = np.max(np.abs(k_all[0]))
+        moved = np.max(np.abs(k_all - k_all[0]), axis=1) > 1e-15 * scale
+        stationary = int(np.argmax(moved)) if np.any(moved) else n
+        a_inf, g_inf, k_inf = a_all[0], g_all[0], k_all[0]
+        gains = _Gains(
+            k=k_all,
+            g=g_all,
+            a=a_all,
+            stationary=stationary,
+            # the stationary passes as filters: backward (state s, input e), forward (state x)
+            backward=DiscreteModel(phi=a_inf.T.copy(), theta=c.copy(), c=g_inf.copy(), dt=self.model.dt),
+            forward=[DiscreteModel(phi=a_inf.copy(), theta=th.copy(), c=row, dt=self.model.dt) for row in np.eye(2)],
+            k_inf=k_inf,
+            a_list=a_all.tolist(),
+            k_list=k_all.tolist(),
+        )
+        self._gains[n] = gains
+        return gains
 
     def learn(self, v: Array) -> Array:
+        """``dU = (Ghat^T Ghat + w I)^-1 Ghat^T e``: backward pass, then forward pass.
+
+        The steps with stationary gains (all but the last few tens) run as O(N) filters;
+        the time-varying tail near the trial's end runs as the plain recursion.
+        """
         e = np.asarray(v, dtype=np.float64)
         n = e.shape[0]
-        _, g_all, _ = self._riccati(n)
+        gn = self._riccati(n)
+        s = gn.stationary if gn.stationary >= 2 else 0
         c0, c1 = (float(x) for x in self.model.c)
-        # backward: s_(i+1) for i = 0..n-1; s_N = C^T e(N) (lifted index n-1)
-        s_next = np.empty((n, 2))
+        at, kk = gn.a_list, gn.k_list
+        ff = np.empty(n)
+        # backward tail, exact: s_next[j] = C^T e(j) + A_(j+1)^T s_next[j+1], j = n-1 .. s-1
         s0, s1 = c0 * e[n - 1], c1 * e[n - 1]
-        s_next[n - 1] = (s0, s1)
-        at, kk = self._lists[n]
-        for i in range(n - 1, 0, -1):
-            a = at[i]
-            s0, s1 = c0 * e[i - 1] + a[0][0] * s0 + a[1][0] * s1, c1 * e[i - 1] + a[0][1] * s0 + a[1][1] * s1
-            s_next[i - 1] = (s0, s1)
-        ff = np.einsum("ij,ij->i", g_all, s_next).tolist()
+        g = gn.g
+        ff[n - 1] = g[n - 1, 0] * s0 + g[n - 1, 1] * s1
+        for j in range(n - 2, max(s, 1) - 2, -1):
+            a = at[j + 1]
+            s0, s1 = c0 * e[j] + a[0][0] * s0 + a[1][0] * s1, c1 * e[j] + a[0][1] * s0 + a[1][1] * s1
+            ff[j] = g[j, 0] * s0 + g[j, 1] * s1
+        x0 = x1 = 0.0
+        du = np.empty(n)
+        start = 0
+        if s >= 2:
+            # backward, stationary (j = s-2 .. 0), reversed in time: r_m = A^T r_(m-1) + C^T e(s-1-m)
+            ff[: s - 1] = gn.backward.simulate(e[s - 2 :: -1], np.array([s0, s1]))[::-1]
+            # forward, stationary (i = 0 .. s-1): x(i+1) = A x(i) + Theta ff(i), dU(i) = ff(i) - K x(i)
+            xs = np.stack([m.simulate(ff[:s]) for m in gn.forward])  # x(1) .. x(s)
+            du[0] = ff[0]
+            du[1:s] = ff[1:s] - gn.k_inf @ xs[:, : s - 1]
+            x0, x1 = float(xs[0, -1]), float(xs[1, -1])
+            start = s
         (p00, p01), (p10, p11) = self.model.phi.tolist()
         t0, t1 = (float(x) for x in self.model.theta)
-        du = [0.0] * n
-        x0 = x1 = 0.0
-        for i in range(n):
+        for i in range(start, n):
             ui = ff[i] - kk[i][0] * x0 - kk[i][1] * x1
             du[i] = ui
             x0, x1 = p00 * x0 + p01 * x1 + t0 * ui, p10 * x0 + p11 * x1 + t1 * ui
-        return np.array(du)
+        return du
 
     def learn_transpose(self, v: Array) -> Array:
         return self.learn(np.asarray(v, dtype=np.float64)[::-1])[::-1]
