@@ -262,6 +262,19 @@ def test_cli_sweep_writes_tables_summary_and_figures(tmp_path: Path, capsys: pyt
         assert (tmp_path / "o" / f"{name}.png").stat().st_size > 1000
     assert runs.column("status").to_pylist() == ["max_iterations"] * 4
     assert not (tmp_path / "o" / "heatmap_trials_to_converge.png").exists()  # no run converged: no empty map
+    # the sweep's summary recording: one value per run on the timeline `run`, equal to the table
+    from rerun.chunk import RrdReader
+
+    logged: dict[str, dict[int, float]] = {}
+    for chunk in RrdReader(tmp_path / "o" / "recording.rrd").stream().to_chunks():
+        if chunk.is_static or not chunk.entity_path.startswith("/sweep/rms_"):
+            continue
+        rb = chunk.to_record_batch()
+        col = next(n for n in rb.schema.names if n.endswith("scalars"))
+        values = [v[0] if isinstance(v, list) else v for v in rb.column(col).to_pylist()]
+        logged[chunk.entity_path] = dict(zip(rb.column("run").to_pylist(), values, strict=True))
+    table = dict(zip(runs.column("run").to_pylist(), runs.column("rms_final").to_pylist(), strict=True))
+    assert logged["/sweep/rms_final"] == table
 
 
 # --- summary, progress ---------------------------------------------------------------------

@@ -290,6 +290,11 @@ def finish_sweep(
     )
     (store.out / "summary.md").write_text(md)
     written = [str(store.out / n) for n in ("runs.parquet", "trials.parquet", "summary.md")]
+    if rows:
+        from .recording import record_sweep
+
+        axes = [a.key for a in spec.grid_axes] + [a.key for a in spec.random_axes]
+        written.append(str(record_sweep(rows, store.out / "recording.rrd", name=spec.name, axes=axes)))
     if figures and rows:
         from .figures import save_sweep_figures
 
