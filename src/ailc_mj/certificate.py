@@ -24,8 +24,10 @@ figure and rho the asymptotic one, as above.
 Cost: Lanczos stops at its a-posteriori residual bound or after 60 products; with
 clustered top eigenvalues (the norm-optimal law, whose M has many eigenvalues near 1) it
 returns the best Ritz value, a lower bound that is accurate in value long before the
-vectors converge. The Arnoldi iteration for rho is capped (30 vectors and 50 restarts up to N = 500, 20 and 4
-above) and reports NaN when it does not
+vectors converge. The Arnoldi iteration for rho uses tolerance 1e-8 up to N = 500 and
+1e-4 above (measured against the dense eigenvalues at N = 1000: within 3e-3 relative, in
+0.05 s, for Q-filtered and norm-optimal laws whose top eigenvalues cluster; at 1e-6 it did
+not converge in 200 restarts), and reports NaN when it does not
 converge rather than an unconverged estimate.
 """
 
@@ -156,14 +158,15 @@ def _arnoldi_radius(update: LawUpdate, true: DiscreteModel, n: int, v0: Array) -
         (n, n), matvec=lambda v: iteration_matvec(update, true, v), dtype=np.float64
     )
     try:
+        small = n <= 500
         vals = scipy.sparse.linalg.eigs(
             op,
             k=1,
             which="LM",
             v0=v0,
-            tol=1e-8,
-            ncv=min(n - 1, 30) if n <= 500 else 20,
-            maxiter=50 if n <= 500 else 4,
+            tol=1e-8 if small else 1e-4,
+            ncv=min(n - 1, 30) if small else 40,
+            maxiter=50 if small else 200,
             return_eigenvectors=False,
         )
         return float(np.max(np.abs(vals)))
