@@ -23,12 +23,12 @@ figure and rho the asymptotic one, as above.
 
 Cost: Lanczos stops at its a-posteriori residual bound or after 60 products; with
 clustered top eigenvalues (the norm-optimal law, whose M has many eigenvalues near 1) it
-returns the best Ritz value, a lower bound (measured for the norm-optimal law, w = 1e-8, with an exact
-model at N = 1000: 0.99991, where the dense M gives 0.99999996). The Arnoldi iteration for rho uses tolerance 1e-8 up to N = 500 and
-1e-4 above (measured against the dense eigenvalues at N = 1000: within 3e-3 relative, in
-0.05 s, for Q-filtered and norm-optimal laws whose top eigenvalues cluster; at 1e-6 it did
-not converge in 200 restarts), and reports NaN when it does not
-converge rather than an unconverged estimate.
+returns the best Ritz value, a lower bound (measured for the norm-optimal law, w = 1e-8,
+exact model, N = 1000: 0.99991, where the dense M gives 0.99999996). The Arnoldi
+iteration for rho uses tolerance 1e-8 up to N = 500 and 1e-4 above (measured against the
+dense eigenvalues at N = 1000: within 3e-3 relative, in 0.05 s, for Q-filtered and
+norm-optimal laws whose top eigenvalues cluster; at 1e-6 it did not converge in 200
+restarts), and reports NaN when it does not converge rather than an unconverged estimate.
 """
 
 from __future__ import annotations
