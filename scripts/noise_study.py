@@ -13,7 +13,9 @@ For each reference and each Q-filter setting it reports, per trial, the measured
   input stays bounded (peak over trials 20..29 at most 10 % above that of trials 10..19);
 - without it, what happens (Ghat^-1 amplifies the noise near the sampling zero at z = -1);
 - the filter on the error instead (``U_(k+1) = U_k + L Q e_k``, ``controller.q_on = "error"``);
-- for contrast, the norm-optimal law (weight_input / weight_error = 1e-6), unfiltered.
+- for contrast, the norm-optimal law (weight_input / weight_error = 1e-6), unfiltered, and
+  the inverse law with the sampling zero left out of the inverse
+  (``controller.law = "inverse-ignore-zeros"``), unfiltered and with a 20 Hz Q-filter.
 
 Writes ``OUT/noise_study.csv`` (per trial), ``OUT/noise_study.md`` and ``OUT/noise_study.png``.
 Usage::
@@ -104,6 +106,7 @@ def main() -> None:
     jobs = [(ref, "inverse", None, "input") for ref in refs]
     jobs += [(ref, "inverse", c, on) for ref in refs for on in ("input", "error") for c in cutoffs if c is not None]
     jobs += [(ref, "norm-optimal", None, "input") for ref in refs]
+    jobs += [(ref, "inverse-ignore-zeros", c, "input") for ref in refs for c in (None, 20.0)]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(one, [(r, law, c, PADDING, on) for r, law, c, on in jobs]))
     rows = [row for res in results for row in res["rows"]]

@@ -208,3 +208,29 @@ def test_norm_optimal_stationary_filters_match_the_plain_recursion(w: float) -> 
         g = lifted.lifted_matrix(HAT, n)
         ref = np.linalg.solve(g.T @ g + w * np.eye(n), g.T @ e)
         np.testing.assert_allclose(fast, ref, atol=1e-6 * np.max(np.abs(ref)))
+
+
+def test_zero_ignoring_inverse_law_against_dense() -> None:
+    """L = (1 - lam) a(q) / b(1): dense lifted check, closed-form rho, DC contraction lam."""
+    from ailc_mj.laws import ZeroIgnoringInverseLaw
+
+    n, lam = 200, 0.5
+    up = ZeroIgnoringInverseLaw(lam).prepare(HAT)
+    a, b = HAT.denominator, HAT.numerator
+    # dense L: lower-triangular Toeplitz of the FIR taps (1 - lam) a / b(1)
+    col = np.zeros(n)
+    col[:3] = (1 - lam) * a / b.sum()
+    l_dense = scipy.linalg.toeplitz(col, np.zeros(n))
+    v = np.random.default_rng(8).standard_normal(n)
+    np.testing.assert_allclose(up.learn(v), l_dense @ v, rtol=1e-12, atol=1e-12 * np.abs(l_dense @ v).max())
+    np.testing.assert_allclose(up.learn_transpose(v), l_dense.T @ v, rtol=1e-12, atol=1e-9)
+    g = lifted.lifted_matrix(TRUE, n)
+    m = np.eye(n) - l_dense @ g
+    cert = certify(up, TRUE, n)
+    assert cert.spectral_radius == pytest.approx(np.abs(np.diag(m)).max(), rel=1e-12)
+    assert cert.sigma_max == pytest.approx(np.linalg.norm(m, 2), rel=1e-10)
+    # with the exact model, a constant error far from the edges contracts by exactly lam
+    up_true = ZeroIgnoringInverseLaw(lam).prepare(TRUE)
+    e = np.ones(n)
+    e_next = e - lifted.apply(TRUE, up_true.learn(e))
+    np.testing.assert_allclose(e_next[5:], lam, rtol=1e-9)

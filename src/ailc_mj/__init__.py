@@ -30,6 +30,7 @@ from .laws import ArimotoLaw as ArimotoLaw
 from .laws import FilteredLaw as FilteredLaw
 from .laws import InverseLaw as InverseLaw
 from .laws import NormOptimalLaw as NormOptimalLaw
+from .laws import ZeroIgnoringInverseLaw as ZeroIgnoringInverseLaw
 from .loop import LoopOptions as LoopOptions
 from .loop import Problem as Problem
 from .loop import Solution as Solution

@@ -24,7 +24,7 @@ from .model import DISCRETIZATIONS
 from .reference import REFERENCES
 
 MODES = ("ailc", "ilc")
-LAWS = ("inverse", "arimoto", "norm-optimal")
+LAWS = ("inverse", "inverse-ignore-zeros", "arimoto", "norm-optimal")
 IDENTIFY_FROM = ("last", "all")
 PLANT_KINDS = ("mujoco", "linear")
 DEFAULT_MODEL = "models/slider_spring_damper.xml"
@@ -121,7 +121,8 @@ class ControllerConfig:
     Attributes:
       mode: "ailc" (identify after every trial) or "ilc" (keep the initial estimate).
       law: the learning law (:mod:`ailc_mj.laws`): "inverse" is the paper's
-        ``Gamma = (1 - lam) Ghat^-1``; "arimoto" the P-type ``Gamma = gain I``;
+        ``Gamma = (1 - lam) Ghat^-1``; "inverse-ignore-zeros" the same with the model's zeros
+        (the sampling zero) left out of the inverse; "arimoto" the P-type ``Gamma = gain I``;
         "norm-optimal" ``(Ghat^T Ghat + w I)^-1 Ghat^T`` with ``w = weight_input / weight_error``.
       lam: designed contraction factor, 0 <= lam < 1 (0 is deadbeat).
       gain: P-type gain, N/m (law "arimoto"); None: ``(1 - lam) / h1hat`` of the initial

@@ -10,7 +10,7 @@ import numpy as np
 
 from .config import ConfigError, ExperimentConfig, resolve_model_path
 from .identification import IdentificationOptions
-from .laws import ArimotoLaw, FilteredLaw, InverseLaw, LearningLaw, NormOptimalLaw
+from .laws import ArimotoLaw, FilteredLaw, InverseLaw, LearningLaw, NormOptimalLaw, ZeroIgnoringInverseLaw
 from .loop import LoopOptions, Observer, Problem, RunStepper, Solution, TrialRecord, run_ailc
 from .model import Array, SpringMassDamper
 from .plant import LinearPlant, Plant
@@ -99,6 +99,8 @@ def build_law(config: ExperimentConfig, family: SpringMassDamper | None = None) 
     law: LearningLaw
     if c.law == "inverse":
         law = InverseLaw(lam=c.lam)
+    elif c.law == "inverse-ignore-zeros":
+        law = ZeroIgnoringInverseLaw(lam=c.lam)
     elif c.law == "arimoto":
         gain = c.gain
         if gain is None:

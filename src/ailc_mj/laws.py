@@ -141,6 +141,67 @@ class _InverseUpdate:
 
 
 @dataclass(frozen=True)
+class ZeroIgnoringInverseLaw:
+    """The inverse law with the model's zeros left out of the inverse ("ignore the zeros").
+
+    ``Ghat = b(q) / a(q)`` (lifted convention, ``b(q) = b_0 + b_1 q^-1`` for this plant, whose
+    zero ``-b_1 / b_0`` is the sampling zero near -1). ``Ghat^-1 = a(q) / b(q)`` has that zero
+    as a pole: a nearly undamped Nyquist-rate mode that turns noise and mismatch into a
+    large alternating input. This law uses ``L = (1 - lam) a(q) / b(1)`` instead: the
+    numerator replaced by its DC value ``b(1) = sum_k b_k``, the classic "zero-ignore"
+    approximate inverse of feedforward control (Butterworth, Pao and Abramovitch, 2008). So
+    ``L`` is a short FIR filter (three taps here), with no pole at all.
+
+    With an exact model, ``Ghat L = (1 - lam) b(q) / b(1)``: the error contracts by ``lam``
+    at DC and more slowly towards Nyquist, where ``b(-1)`` is nearly 0 (this plant is not
+    learned there, and noise is not amplified there either). ``I - L G`` is lower-triangular
+    Toeplitz, so ``rho = |1 - (1 - lam) h1 / b(1)|`` (about ``(1 + lam) / 2`` for this
+    plant, since ``h1 = b_0`` is about ``b(1) / 2``); ``sigma_max`` comes from the certificate.
+
+    Attributes:
+      lam: contraction factor at DC, ``0 <= lam < 1``.
+    """
+
+    lam: float = 0.5
+    name: str = "inverse-ignore-zeros"
+
+    def __post_init__(self) -> None:
+        _check_lam(self.lam)
+
+    def prepare(self, model: DiscreteModel) -> _FIRUpdate:
+        dc = float(np.sum(model.numerator))
+        if dc == 0.0:
+            raise ValueError("the model has b(1) = 0 (a zero at z = 1): its DC gain cannot be inverted")
+        return _FIRUpdate(taps=(1.0 - self.lam) * model.denominator / dc)
+
+
+@dataclass(frozen=True, eq=False)
+class _FIRUpdate:
+    """``U + L e`` with ``L`` a causal FIR filter (lower-triangular banded Toeplitz)."""
+
+    taps: Array
+
+    def __call__(self, u: Array, e: Array) -> Array:
+        return u + self.learn(e)
+
+    def learn(self, v: Array) -> Array:
+        v = np.asarray(v, dtype=np.float64)
+        return np.convolve(v, self.taps)[: v.shape[0]]
+
+    def learn_transpose(self, v: Array) -> Array:
+        return self.learn(np.asarray(v, dtype=np.float64)[::-1])[::-1]
+
+    def filter(self, v: Array) -> Array:
+        return v
+
+    def filter_transpose(self, v: Array) -> Array:
+        return v
+
+    def spectral_radius(self, true: DiscreteModel) -> float:
+        return abs(1.0 - float(self.taps[0]) * true.first_markov)
+
+
+@dataclass(frozen=True)
 class ArimotoLaw:
     """P-type Arimoto ILC: ``U_(k+1) = U_k + gamma e_k`` (eq. 10 with ``Gamma = gamma I``).
 
