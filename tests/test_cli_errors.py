@@ -106,7 +106,10 @@ def test_dt_not_a_multiple_of_the_timestep(capsys, tmp_path: Path) -> None:
         ('[trial]\nreference = "papr"\n', "unknown reference 'papr'; choose one of"),
         ("[controller]\nlamda = 0.5\n", "unknown key controller.lamda (did you mean 'lam'?)"),
         ("[controler]\nlam = 0.5\n", "unknown section [controler] (did you mean 'controller'?)"),
-        ('[controller]\nlaw = "pid"\n', "controller.law must be one of ['inverse', 'inverse-ignore-zeros', 'arimoto', 'norm-optimal']"),
+        (
+            '[controller]\nlaw = "pid"\n',
+            "controller.law must be one of ['inverse', 'inverse-ignore-zeros', 'arimoto', 'norm-optimal']",
+        ),
         (
             "[controller]\nq_cutoff_hz = 80.0\n",
             "controller.q_cutoff_hz = 80 Hz is not below the Nyquist frequency 50 Hz",
