@@ -517,12 +517,3 @@ class _ErrorFilteredUpdate:
 
     def spectral_radius(self, true: DiscreteModel) -> float | None:
         return None
-
-
-def next_input(update: LawUpdate, u: Array, e: Array) -> Array:
-    """``update(u, e)`` with the inputs checked: same shape (N,), finite."""
-    u = np.asarray(u, dtype=np.float64)
-    e = np.asarray(e, dtype=np.float64)
-    if u.shape != e.shape or u.ndim != 1:
-        raise ValueError(f"U and e must have the same shape (N,), got {u.shape} and {e.shape}")
-    return update(u, e)
