@@ -48,6 +48,7 @@ resident memory (ru_maxrss). Ratios from the one run: later (and first) controll
     python scripts/bench.py --examples            # servo and arm, N = 1e4, 1e5, 1e6
     python scripts/bench.py --examples --dt 0.01  # the presets' own dt (10 MuJoCo steps/sample)
     python scripts/bench.py --examples --duration 10  # T = 10 s at every N: dt = timestep = T / N
+    python scripts/bench.py --examples --duration 10 --sizes 10000 --presets two-mass-servo  # a subset
 """
 
 from __future__ import annotations
@@ -253,11 +254,13 @@ def measure_example(preset: str, n: int, dt: float, duration: float | None = Non
     }
 
 
-def run_examples(sizes: list[int], dt: float, duration: float | None, as_json: bool) -> None:
+def run_examples(
+    sizes: list[int], dt: float, duration: float | None, as_json: bool, presets: tuple[str, ...] = EXAMPLES
+) -> None:
     """Each preset at each N in its own subprocess; the table, or one JSON object."""
     load = [os.getloadavg()]
     rows = []
-    for preset in EXAMPLES:
+    for preset in presets:
         for n in sizes:
             out = subprocess.run(
                 [sys.executable, __file__, "--example", preset, str(n), "--dt", repr(dt)]
@@ -270,7 +273,7 @@ def run_examples(sizes: list[int], dt: float, duration: float | None, as_json: b
             print(f"measured {preset} N = {n}", file=sys.stderr, flush=True)
     load.append(os.getloadavg())
     ratios: dict[str, float] = {}
-    for preset in EXAMPLES:
+    for preset in presets:
         by_n = {r["n"]: r for r in rows if r["preset"] == preset}
         if 10_000 in by_n:
             r = by_n[10_000]
@@ -319,6 +322,7 @@ def main() -> None:
     ap.add_argument("--model", action="store_true", help="per-call cost of the model's operations instead")
     ap.add_argument("--examples", action="store_true", help="the servo and arm presets instead (issue 11)")
     ap.add_argument("--example", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--presets", nargs="+", choices=EXAMPLES, default=list(EXAMPLES), help="--examples: these only")
     ap.add_argument("--dt", type=float, default=DT, help="control period of --examples [s] (default 0.001)")
     ap.add_argument("--duration", type=float, help="--examples at a fixed T [s]: dt = MJCF timestep = T / N")
     args = ap.parse_args()
@@ -327,7 +331,7 @@ def main() -> None:
         return
     if args.examples:
         sizes = list(EXAMPLE_SIZES) if args.sizes == list(SIZES) else args.sizes
-        run_examples(sizes, args.dt, args.duration, args.json)
+        run_examples(sizes, args.dt, args.duration, args.json, tuple(args.presets))
         return
     if args.model:
         rows = measure_model()
