@@ -15,20 +15,26 @@ finite-horizon LQ tracking solution computes it exactly:
 
 Run from the end, the Riccati recursion reaches its stationary solution after a number of
 steps that depends on the model and ``w`` but not on N; from there on (towards sample 0)
-every gain equals the stationary one, so the recursion stops and fills them in. The two
-passes over the stationary steps are then LTI systems, run on the exact blocked engine of
+every gain equals the stationary one, so the recursion stops and fills them in (stationary:
+``P`` changed by at most 4 eps of its size in one step; checked on batches of steps, which
+finds the same first step as a check per step). Per step it is two products for
+``[P Theta, P Phi]`` and ``Theta^T`` of that, and ``P_i = C^T C + Phi^T (P Phi - P Theta K_i)``;
+``F_i`` and ``Acl_i`` are formed for all steps at once afterwards. The two passes over the
+stationary steps are then LTI systems, run on the exact blocked engine of
 :mod:`ailc_mj.model.statespace` in delta form (``Acl - I = E - Theta K``).
 
 The time-varying tail near the trial's end (``T`` steps, ``T`` independent of N) is linear
 in its inputs too, so it is precomputed with the gains, per chunk of ``B`` steps
 (:class:`Chunk`), as the dense maps of the two recursions over that chunk: backward
-``[f(a..b-1); S[a]] = Hb [e(a..b-1); S[b]]`` and forward ``[dU(a..b-1); x(b)] = Hf [x(a);
-f(a..b-1)]`` (``f(i) = F_i S[i]``). They are built by running the recursions, in delta form
-(``Z + (Acl - I)^T Z``), on unit inputs, column blocks at once, and make each solve a few
-matrix-vector products per chunk instead of a per-sample loop of small products. ``B``
-keeps every chunk's map small (``B <= CHUNK``, ``T B`` entries at most about
-``CHUNK_ENTRIES``): no N x N matrix, memory O(T B).
-Cost: O(N n^2) per solve plus O(T B) for the tail, no N x N matrix.
+``[f(a..b-1); S[a] - S[b]] = Hb [e(a..b-1); S[b]]`` and forward
+``[dU(a..b-1); x(b) - x(a)] = Hf [x(a); f(a..b-1)]`` (``f(i) = F_i S[i]``). They are built
+from one-step maps by merging neighbouring blocks pairwise, all pairs of a level at once
+(log2 B batched products; :func:`_merge_backward`, :func:`_merge_forward`), with the
+transitions kept in delta form (``Phi(a, b) - I``, composed as ``X + Y + X Y``), and make
+each solve a few matrix-vector products per chunk instead of a per-sample loop of small
+products. ``B`` (a power of two, ``<= CHUNK``) keeps the maps small: ``T B`` entries at
+most about :data:`CHUNK_ENTRIES` per pass, no N x N matrix; a tail too long for that runs
+as the per-sample loop. Cost: O(N n^2) per solve plus O(T B) for the tail.
 """
 
 from __future__ import annotations
@@ -62,8 +68,9 @@ class Chunk:
     """One chunk ``a .. b-1`` of the tail: ``out = h @ concat(inputs)`` (module docstring).
 
     Backward: ``h`` ((B m + n) x (B p + n)) maps ``[e(a..b-1) flattened; S[b]]`` to
-    ``[f(a..b-1) flattened; S[a]]``. Forward: ``h`` ((B m + n) x (n + B m)) maps
-    ``[x(a); f(a..b-1) flattened]`` to ``[dU(a..b-1) flattened; x(b)]``.
+    ``[f(a..b-1) flattened; S[a] - S[b]]``. Forward: ``h`` ((B m + n) x (n + B m)) maps
+    ``[x(a); f(a..b-1) flattened]`` to ``[dU(a..b-1) flattened; x(b) - x(a)]`` (the state
+    differences: delta form).
     """
 
     a: int
