@@ -153,7 +153,7 @@ class LQTracking:
         if m == 1:
             f_all = th_t[None] / r_all
         else:
-            f_all = np.linalg.solve(r_all, np.broadcast_to(th_t, (r_all.shape[0], m, n)))
+            f_all = cast(Array, np.linalg.solve(r_all, np.broadcast_to(th_t, (r_all.shape[0], m, n))))  # as above
         a_all = e[None] - th[None] @ k_all
         backward = forward = None
         if stationary >= 2:
