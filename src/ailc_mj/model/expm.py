@@ -71,6 +71,30 @@ def expm_minus_identity(x: Array) -> Array:
     return out
 
 
+def _expm_minus_identity_stack(xs: Array) -> Array:
+    """:func:`expm_minus_identity` of each matrix of ``xs`` (K x s x s), the same values.
+
+    When all K matrices take the same number of squarings (the Van Loan blocks of one model:
+    their norm is set by the model's own block), the K series and squarings run as stacked
+    products, the same operations on each matrix (numpy's matmul multiplies a stack slice by
+    slice with the same kernel), in one pass of Python instead of K; else one by one.
+    """
+    norms = [float(np.max(np.sum(np.abs(x), axis=0))) for x in xs]
+    squarings = {max(0, math.ceil(math.log2(v * 8.0))) if v > 0.125 else 0 for v in norms}
+    if len(squarings) != 1:
+        return np.stack([expm_minus_identity(x) for x in xs])
+    s = squarings.pop()
+    y = xs / (2.0**s)
+    eye = np.eye(xs.shape[-1])
+    acc = eye + y / 12.0
+    for j in range(11, 1, -1):
+        acc = eye + (y @ acc) / j
+    out = y @ acc
+    for _ in range(s):
+        out = 2.0 * out + out @ out
+    return out
+
+
 def power_minus_identity(d: Array, k: int) -> Array:
     """``(I + d)^k - I`` for ``k >= 1`` by binary powering in delta form,
     ``D_(a+b) = D_a + D_b + D_a D_b``: the identity is never added to the small ``d``."""
@@ -200,19 +224,26 @@ def discretize_delta_with_derivatives(
     npar = da.shape[0]
     dphi = np.empty((npar, n, n), dtype=m.dtype)
     dtheta = np.empty((npar, *b.shape), dtype=m.dtype)
-    f = None
+    if npar == 0:
+        raise ValueError("da must hold at least one parameter's dA/dP, got none")
+    # the npar Van Loan blocks [[M, E_p], [0, M]] h, stacked
+    bigs = np.zeros((npar, 2 * s, 2 * s), dtype=m.dtype)
+    bigs[:, :s, :s] = m
+    bigs[:, s:, s:] = m
+    bigs[:, :n, s : s + n] = da
+    if db is not None:
+        for p in range(npar):
+            bigs[p, :n, 2 * s - (s - n) :] = db[p][:, None] if b.ndim == 1 else db[p]
+    bigs *= h
+    if method == "zoh":
+        fbs = _expm_minus_identity_stack(bigs)
+    else:
+        fbs = np.stack([series_minus_identity(big, method, order, sub) for big in bigs])
     for p in range(npar):
-        e = np.zeros_like(m)
-        e[:n, :n] = da[p]
-        if db is not None:
-            e[:n, n:] = db[p][:, None] if b.ndim == 1 else db[p]
-        big = np.block([[m, e], [np.zeros_like(m), m]]) * h
-        fb = series_minus_identity(big, method, order, sub)
-        f = fb[:s, :s]
+        fb = fbs[p]
         dphi[p] = fb[:n, s : s + n]
         dtheta[p] = fb[:n, s + n] if b.ndim == 1 else fb[:n, s + n :]
-    if f is None:
-        raise ValueError("da must hold at least one parameter's dA/dP, got none")
+    f = fbs[-1][:s, :s]
     return f[:n, :n].copy(), _theta(f, n, b), dphi, dtheta
 
 
