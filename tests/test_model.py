@@ -287,3 +287,17 @@ def _mp_outputs(phi, theta, u, x0):
         x, v = p00 * x + p01 * v + t0 * w, p10 * x + p11 * v + t1 * w
         out.append(x)
     return out
+
+
+def test_stacked_expm_is_each_matrix_expm_bit_for_bit():
+    """The Van Loan blocks run as one stacked series (issue 12): each result is exactly
+    :func:`expm_minus_identity` of its matrix, whether the stack shares one squaring count or not."""
+    from ailc_mj.model.expm import _expm_minus_identity_stack, expm_minus_identity
+
+    rng = np.random.default_rng(12)
+    same = 0.3 * rng.standard_normal((3, 6, 6))
+    mixed = same * np.array([1.0, 40.0, 1e-3])[:, None, None]
+    for xs in (same, mixed):
+        out = _expm_minus_identity_stack(xs)
+        for x, o in zip(xs, out, strict=True):
+            assert np.array_equal(o, expm_minus_identity(x))

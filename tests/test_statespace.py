@@ -147,3 +147,39 @@ def test_bad_inputs():
         sys_.simulate(np.zeros((10, 2)), np.zeros(3))
     with pytest.raises(ValueError, match="only a square system"):
         sys_.inverse()
+
+
+@pytest.mark.parametrize(("blk", "m", "p", "n"), [(32, 1, 1, 2), (32, 1, 2, 6), (7, 2, 3, 4), (1, 1, 1, 1)])
+@pytest.mark.parametrize("next_level", [False, True])
+def test_level_gather_equals_the_explicit_construction(blk, m, p, n, next_level):
+    """The one-gather ``tw`` (issue 12) holds exactly the block-Toeplitz layout of its docstring:
+    rebuilt here entry by entry from the Markov blocks ``H_k`` and the ``W_l`` (bitwise equal:
+    the gather only moves values)."""
+    from ailc_mj.model.statespace import _level
+
+    rng = np.random.default_rng([blk, m, p, n])
+    e = 0.05 * rng.standard_normal((n, n))
+    if next_level:
+        lev = _level(e, None, None, None, blk)
+        m = p = n
+        phi = [np.linalg.matrix_power(np.eye(n) + e, r) for r in range(blk + 1)]
+        h = [np.zeros((n, n))] + [phi[k - 1] for k in range(1, blk)]
+        w = [phi[blk - 1 - ll] for ll in range(blk)]
+    else:
+        b, c, d = rng.standard_normal((n, m)), rng.standard_normal((p, n)), rng.standard_normal((p, m))
+        lev = _level(e, b, c, d, blk)
+        phi = [np.linalg.matrix_power(np.eye(n) + e, r) for r in range(blk + 1)]
+        h = [d] + [c @ phi[k - 1] @ b for k in range(1, blk)]
+        w = [phi[blk - 1 - ll] @ b for ll in range(blk)]
+    assert lev.tw.shape == (blk * m, blk * p + n) and lev.tw.flags.c_contiguous
+    ref = np.zeros((blk * m, blk * p + n))
+    for ll in range(blk):
+        for r in range(ll, blk):
+            ref[ll * m : (ll + 1) * m, r * p : (r + 1) * p] = h[r - ll].T
+        ref[ll * m : (ll + 1) * m, blk * p :] = w[ll].T
+    # the powers come from doubling in delta form, the reference from matrix_power: equal to rounding
+    np.testing.assert_allclose(lev.tw, ref, rtol=1e-12, atol=1e-13 * np.abs(ref).max())
+    # the structural zeros (r < l) are exact zeros
+    for ll in range(blk):
+        for r in range(ll):
+            assert not np.any(lev.tw[ll * m : (ll + 1) * m, r * p : (r + 1) * p])

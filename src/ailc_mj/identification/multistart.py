@@ -56,7 +56,9 @@ class Search:
         se = log_std_errors(f.jacobian, var, np.ones(self.k, bool))
         return bool(np.all(self.distance(f.theta) > np.maximum(NEAR_BOUND, 2.0 * se)))
 
-    def refine(self, s: Array) -> None:
+    def refine(self, s: Array, start: tuple[Array, Array] | None = None) -> None:
+        """Refine from ``s`` (unless tried before); ``start``: the residual and Jacobian at ``s``
+        (no initial states estimated), when known."""
         if any(np.max(np.abs(s - t)) < 1e-6 for t in self.tried):
             return
         self.tried.append(s)
@@ -73,7 +75,9 @@ class Search:
         known = [(f.theta[: self.k], f.cost) for f in self.fits]
         theta0 = np.concatenate([s, x0_start])
         self.fits.append(
-            levenberg_marquardt(prob, theta0, self.lo, self.hi, self.nx, self.options, abandon=abandon, known=known)
+            levenberg_marquardt(
+                prob, theta0, self.lo, self.hi, self.nx, self.options, abandon=abandon, known=known, start=start
+            )
         )
 
     def explaining_alternatives(self, best: Fit, se: Array, margin: float) -> list[Fit]:

@@ -218,10 +218,20 @@ def identify(
     # Stage 1: the current estimate and (slider) the two equation-error fits, cheapest first.
     # When the current estimate already explains the new data (the common case in a loop),
     # it is refined alone first, and the fits are formed only if that does not settle it.
-    current_cost = prob.profile_cost(scaling.to_params(current))[0]
+    # With x0 known, the current estimate is judged by the residual its refinement starts
+    # from (one model evaluation with the Jacobian, not a separate one for the cost).
+    first: tuple[Array, Array] | None = None
+    if options.estimate_x0:
+        current_cost = prob.profile_cost(scaling.to_params(current))[0]
+    else:
+        first = prob.residual_and_jacobian(current)
+        with np.errstate(over="ignore", invalid="ignore"):
+            current_cost = 0.5 * float(first[0] @ first[0])
+        if not math.isfinite(current_cost):
+            current_cost = math.inf
     near = np.minimum(np.abs(current - lo), np.abs(current - hi)) < NEAR_BOUND
     if 2.0 * current_cost <= accept_ss and not np.any(near):
-        search.refine(current)
+        search.refine(current, first)
     if not search.settled():
         local: list[tuple[float, Array]] = [(current_cost, current)]
         mass = slider_mass(family)
@@ -232,7 +242,7 @@ def identify(
                     s = np.clip(scaling.to_coordinates(guess), lo, hi)
                     local.append((prob.profile_cost(scaling.to_params(s))[0], s))
         for _, s in sorted(local, key=lambda c: c[0]):
-            search.refine(s)
+            search.refine(s, first if s is current else None)
             if search.settled():
                 break
 

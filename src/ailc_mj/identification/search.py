@@ -38,6 +38,7 @@ def levenberg_marquardt(
     *,
     abandon: float = math.inf,
     known: Sequence[tuple[Array, float]] = (),
+    start: tuple[Array, Array] | None = None,
 ) -> Fit:
     """Box-constrained Levenberg-Marquardt on ``1/2 |r|^2``, never ending above its start.
 
@@ -51,12 +52,14 @@ def levenberg_marquardt(
     ``abandon`` after 8 iterations, or within 0.02 (in the search coordinates) of a ``known``
     end point ``(s, cost)`` and no lower, stops (not converged). ``lo``, ``hi`` are the box of
     the model's parameters; the last ``nx`` entries of ``theta`` (initial states) are free.
+    ``start``: the residual and Jacobian at ``theta`` (inside the box), when the caller has
+    them already (:func:`~ailc_mj.identification.identify` judges the current estimate by them).
     """
     k = lo.shape[0]  # the model's parameters; the rest of theta are initial states
     lower = np.concatenate([lo, np.full(nx, -np.inf)])
     upper = np.concatenate([hi, np.full(nx, np.inf)])
     theta = np.clip(theta, lower, upper)
-    res, jac = prob.residual_and_jacobian(theta)
+    res, jac = prob.residual_and_jacobian(theta) if start is None else start
     theta_j = theta
     with np.errstate(over="ignore", invalid="ignore"):
         cost = 0.5 * float(res @ res)
