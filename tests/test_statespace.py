@@ -183,3 +183,30 @@ def test_level_gather_equals_the_explicit_construction(blk, m, p, n, next_level)
     for ll in range(blk):
         for r in range(ll):
             assert not np.any(lev.tw[ll * m : (ll + 1) * m, r * p : (r + 1) * p])
+
+
+def test_recent_levels_are_reused_only_for_the_same_matrices():
+    """The per-process cache of small levels (issue 12): a second system with bit-for-bit the
+    same matrices reuses the levels (no new entry) and gives the same output; one ulp off in E
+    builds its own, and its output equals a build from an empty cache."""
+    from ailc_mj.model import statespace as ss
+
+    rng = np.random.default_rng(3)
+    e = np.array([[-1e-4, 1e-2], [-4e-6, -2e-3]])
+    b, c, d = np.array([[5e-5], [1e-2]]), np.array([[1.0, 0.01]]), np.array([[5e-5]])
+    u = rng.standard_normal((1000, 1))
+    ss._RECENT_LEVELS.clear()
+    y1 = StateSpace(e, b, c, d).simulate(u)
+    entries = len(ss._RECENT_LEVELS)
+    assert entries == 2  # N = 1000: two levels
+    y2 = StateSpace(e.copy(), b.copy(), c.copy(), d.copy()).simulate(u)
+    assert len(ss._RECENT_LEVELS) == entries and np.array_equal(y1, y2)
+    e3 = e.copy()
+    e3[0, 1] = np.nextafter(e3[0, 1], 1.0)
+    y3 = StateSpace(e3, b, c, d).simulate(u)
+    assert len(ss._RECENT_LEVELS) == entries + 2
+    ss._RECENT_LEVELS.clear()
+    assert np.array_equal(y3, StateSpace(e3, b, c, d).simulate(u))
+    assert not np.array_equal(y1, y3)
+    # a cached level is read-only: nothing downstream may change what another system reuses
+    assert not next(iter(ss._RECENT_LEVELS.values())).tw.flags.writeable

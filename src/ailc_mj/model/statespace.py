@@ -49,6 +49,8 @@ Products are cut into row chunks small enough for OpenBLAS to run them on one th
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import cast
@@ -191,6 +193,42 @@ def _level(e: Array, b: Array | None, c: Array | None, d: Array | None, blk: int
     return _Level(blk=blk, m=m, p=p, tw=tw, omat=omat, e_next=pw[blk])
 
 
+_RECENT_LEVELS: OrderedDict[tuple[object, ...], _Level] = OrderedDict()
+_RECENT_LOCK = threading.Lock()
+RECENT_LEVELS = 32
+"""How many recently built levels of small systems are kept per process, by their matrices' bytes."""
+_SMALL_LEVEL = 8192
+"""Largest ``tw`` (entries) a level may have to be kept: the slider model's (32 x 34, 64 x 66), not its
+sensitivity system (198 x 192; its levels are hardly ever rebuilt with the same matrices)."""
+
+
+def _level_cached(e: Array, b: Array | None, c: Array | None, d: Array | None, blk: int) -> _Level:
+    """:func:`_level`, or the same level built before for bit-for-bit the same matrices (a pure
+    function of them, so the results are the same). An output-error search evaluates the cost at
+    a candidate and then the residual and Jacobian there, whose model is often bit-for-bit the
+    same (measured on bench400: 35 % of the slider model's level builds repeated one of the last
+    few); a system built once per evaluation cannot keep them itself."""
+    parts: list[object] = [blk, e.shape, e.tobytes()]
+    if b is not None:
+        assert c is not None and d is not None
+        parts += [b.shape, c.shape, b.tobytes(), c.tobytes(), d.tobytes()]
+    key = tuple(parts)
+    with _RECENT_LOCK:  # a Dask worker may run tasks in threads
+        hit = _RECENT_LEVELS.get(key)
+        if hit is not None:
+            _RECENT_LEVELS.move_to_end(key)
+            return hit
+    lev = _level(e, b, c, d, blk)
+    if lev.tw.size <= _SMALL_LEVEL:
+        for a in (lev.tw, lev.omat, lev.e_next):
+            a.flags.writeable = False  # shared between systems from now on
+        with _RECENT_LOCK:
+            _RECENT_LEVELS[key] = lev
+            if len(_RECENT_LEVELS) > RECENT_LEVELS:
+                _RECENT_LEVELS.popitem(last=False)
+    return lev
+
+
 @dataclass(frozen=True, eq=False)
 class StateSpace:
     """A discrete LTI system ``x+ = x + E x + B u``, ``y = C x + D u`` (module docstring).
@@ -241,10 +279,10 @@ class StateSpace:
         key = (k, blk)
         if key not in self._levels:
             if k == 0:
-                self._levels[key] = _level(self.e, self.b, self.c, self.d, blk)
+                self._levels[key] = _level_cached(self.e, self.b, self.c, self.d, blk)
             else:
                 below = self._level_at(k - 1, BLOCK)
-                self._levels[key] = _level(below.e_next, None, None, None, blk)
+                self._levels[key] = _level_cached(below.e_next, None, None, None, blk)
         return self._levels[key]
 
     def _levels_for(self, n_samples: int) -> list[_Level]:
