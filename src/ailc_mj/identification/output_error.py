@@ -100,7 +100,7 @@ import scipy.special
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from ..model import Method, ModelFamily
+from ..model import Method, ModelFamily, Sensitivity
 from . import identifiability
 from .data import Identification, IdentificationOptions, TrialData
 from .initial import arx_initial_estimate, integral_initial_estimate, slider_mass
@@ -219,19 +219,25 @@ def identify(
     # When the current estimate already explains the new data (the common case in a loop),
     # it is refined alone first, and the fits are formed only if that does not settle it.
     # With x0 known, the current estimate is judged by the residual its refinement starts
-    # from (one model evaluation with the Jacobian, not a separate one for the cost).
-    first: tuple[Array, Array] | None = None
+    # from (the linearization's model; its Jacobian follows only if it is refined), not by a
+    # separate evaluation of the cost.
+    start: tuple[Array, Sensitivity] | None = None
     if options.estimate_x0:
         current_cost = prob.profile_cost(scaling.to_params(current))[0]
     else:
-        first = prob.residual_and_jacobian(current)
+        start = prob.residual_and_sensitivity(current)
         with np.errstate(over="ignore", invalid="ignore"):
-            current_cost = 0.5 * float(first[0] @ first[0])
+            current_cost = 0.5 * float(start[0] @ start[0])
         if not math.isfinite(current_cost):
             current_cost = math.inf
+
+    def first() -> tuple[Array, Array] | None:  # the refinement's start at the current estimate
+        return None if start is None else (start[0], prob.jacobian(current, start[1]))
+
     near = np.minimum(np.abs(current - lo), np.abs(current - hi)) < NEAR_BOUND
-    if 2.0 * current_cost <= accept_ss and not np.any(near):
-        search.refine(current, first)
+    warm = 2.0 * current_cost <= accept_ss and not np.any(near)
+    if warm:
+        search.refine(current, first())
     if not search.settled():
         local: list[tuple[float, Array]] = [(current_cost, current)]
         mass = slider_mass(family)
@@ -242,7 +248,9 @@ def identify(
                     s = np.clip(scaling.to_coordinates(guess), lo, hi)
                     local.append((prob.profile_cost(scaling.to_params(s))[0], s))
         for _, s in sorted(local, key=lambda c: c[0]):
-            search.refine(s, first if s is current else None)
+            if s is current and warm:
+                continue  # refined above
+            search.refine(s, first() if s is current else None)
             if search.settled():
                 break
 

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._types import Array
-from ..model import DiscreteModel, Method, ModelFamily
+from ..model import DiscreteModel, Method, ModelFamily, Sensitivity
 from .data import TrialData
 from .scaling import Scaling
 
@@ -122,16 +122,32 @@ class Problem:
         return out
 
     def residual_and_jacobian(self, theta: Array) -> tuple[Array, Array]:
+        res, sens = self.residual_and_sensitivity(theta)
+        return res, self.jacobian(theta, sens)
+
+    def residual_and_sensitivity(self, theta: Array) -> tuple[Array, Sensitivity]:
+        """The residual (n_obs,) of the model linearized at ``theta``, and that linearization
+        (its Jacobian: :meth:`jacobian`, computed only when needed)."""
+        sens = self.family.discretize_with_sensitivity(
+            self.params(theta), self.dt, method=self.method, order=self.order
+        )
+        res = np.empty(self.n_obs)
+        row = 0
+        for t, y, x0 in zip(self.trials, self._y, self._x0s(theta), strict=True):
+            n = y.shape[0]
+            res[row : row + n] = self._residual_of(sens.model, t, y, x0)
+            row += n
+        return res, sens
+
+    def jacobian(self, theta: Array, sens: Sensitivity) -> Array:
+        """The Jacobian (n_obs x len(theta)) at ``theta``, from its :meth:`residual_and_sensitivity`."""
         p = self.params(theta)
-        sens = self.family.discretize_with_sensitivity(p, self.dt, method=self.method, order=self.order)
         ntheta, k = theta.shape[0], self.n_par
         dp = self._dparams(p)
-        res = np.empty(self.n_obs)
         jac = np.zeros((self.n_obs, ntheta))
         row = 0
         for j, (t, y, x0) in enumerate(zip(self.trials, self._y, self._x0s(theta), strict=True)):
             n = y.shape[0]
-            res[row : row + n] = self._residual_of(sens.model, t, y, x0)
             gamma = sens.output(t.u, None, x0)
             # chain rule to the search coordinates: d/dlog p = p d/dp
             if gamma.ndim == 2:
@@ -145,7 +161,7 @@ class Problem:
                 for c, f in enumerate(self._free_basis(sens.model, steps)):
                     jac[row : row + n, k + nx * j + c] = f
             row += n
-        return res, jac
+        return jac
 
     def profile_cost(self, p: Array) -> tuple[float, Array]:
         """Cost at ``p`` with the initial states solved by linear least squares if unknown."""
