@@ -308,3 +308,42 @@ def test_bad_trials_rejected():
         IdentificationOptions(accept_tail=1e-6, poor_fit_tail=1e-3)
     with pytest.raises(ValueError, match="max_unexplained must be in"):
         IdentificationOptions(max_unexplained=0.0)
+
+
+def test_a_warm_start_is_judged_by_its_own_linearization(monkeypatch):
+    """Issue 12: with x0 known and the current estimate already explaining the data, identify
+    refines it from the residual and Jacobian it computed to judge it (no separate cost
+    evaluation, no global stage), and reaches the same fit as from a cold start."""
+    from ailc_mj.identification import multistart, output_error
+    from ailc_mj.identification.problem import Problem
+
+    rng = np.random.default_rng(12)
+    u, y = _first_trial((0.12, 0.19), 0.01, 1000)
+    sigma = 1e-5
+    y = y + sigma * rng.standard_normal(y.shape)
+    opts = replace(OPTS, noise_std=sigma)
+    trial = [TrialData(u, y, np.zeros(2))]
+    cold = identify(trial, family=FAM, dt=0.01, initial=[5.0, 5.0], options=opts)
+    counts = {"profile_cost": 0, "residual_and_jacobian": 0, "grid": 0}
+    for name in ("profile_cost", "residual_and_jacobian"):
+        orig = getattr(Problem, name)
+
+        def counted(self, *a, _orig=orig, _name=name):
+            counts[_name] += 1
+            return _orig(self, *a)
+
+        monkeypatch.setattr(Problem, name, counted)
+    grid = multistart.grid_stage
+
+    def counted_grid(*a, **k):
+        counts["grid"] += 1
+        return grid(*a, **k)
+
+    monkeypatch.setattr(output_error, "grid_stage", counted_grid)
+    warm = identify(trial, family=FAM, dt=0.01, initial=cold.params * (1 + 1e-4), options=opts)
+    assert warm.status is IdStatus.CONVERGED and cold.status is IdStatus.CONVERGED
+    assert counts["profile_cost"] == 0 and counts["grid"] == 0
+    # the linearization at the start is not repeated by the refinement (each LM iteration adds one)
+    assert counts["residual_and_jacobian"] <= warm.iterations
+    # the same minimum: within a small fraction of the standard errors
+    assert np.all(np.abs(warm.params - cold.params) < 1e-3 * cold.std_errors)
