@@ -72,7 +72,8 @@ def _execute(args: argparse.Namespace, od: Any, exp: Any, identity: Any, history
     writer = RunWriter(od, identity, history=history)
     observers = run_observers(args, exp, writer, history)
     try:
-        sol = exp.run(observers, history=history)
+        # each trial is on disk (the writer) before the next starts: keep only the last in memory
+        sol = exp.run(observers, history=history, keep="last")
     except KeyboardInterrupt as exc:
         committed = od.committed
         od.abort()

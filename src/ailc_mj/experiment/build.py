@@ -44,9 +44,14 @@ class Experiment:
         """``U_0`` as loaded from ``controller.initial_input`` (None: zeros)."""
         return self.options.initial_input
 
-    def run(self, observers: Sequence[Observer] = (), *, history: Sequence[TrialRecord] = ()) -> Solution:
-        """Run the experiment (continuing after ``history``); noise is seeded by ``trial.seed``."""
-        return run_ailc(self.problem, self.law, self.plant, self.options, observers=observers, history=history)
+    def run(
+        self, observers: Sequence[Observer] = (), *, history: Sequence[TrialRecord] = (), keep: str = "all"
+    ) -> Solution:
+        """Run the experiment (continuing after ``history``); noise is seeded by ``trial.seed``;
+        ``keep``: every trial's arrays in the solution, or the "last" one's (:func:`~ailc_mj.loop.run_ailc`)."""
+        return run_ailc(
+            self.problem, self.law, self.plant, self.options, observers=observers, history=history, keep=keep
+        )
 
     def stepper(self, observers: Sequence[Observer] = ()) -> RunStepper:
         """The run as a :class:`ailc_mj.loop.RunStepper`, for lock-step drivers (batched trials)."""

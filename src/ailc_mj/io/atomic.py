@@ -14,7 +14,8 @@ import math
 import os
 import re
 import tempfile
-from collections.abc import Callable, Iterator
+import zipfile
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -91,6 +92,20 @@ def write_npz(path: Path, **arrays: Any) -> None:
     atomic_write(path, lambda fh: np.savez(fh, **arrays))
 
 
+def write_npz_lazy(path: Path, arrays: Mapping[str, Callable[[], Any]]) -> None:
+    """Write an npz file atomically, each array made by its callable only when it is written,
+    so that one of them is in memory at a time (the run's stacked trials at N = 1e6); the
+    entries are those :func:`write_npz` (``np.savez``) writes: ``NAME.npy``, stored, zip64."""
+
+    def write(fh: IO[bytes]) -> None:
+        with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+            for key, make in arrays.items():
+                with zf.open(key + ".npy", "w", force_zip64=True) as f:
+                    np.lib.format.write_array(f, np.asanyarray(make()), allow_pickle=False)
+
+    atomic_write(path, write)
+
+
 def clean(obj: Any) -> Any:
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
@@ -118,4 +133,5 @@ __all__ = [
     "umask",
     "write_json",
     "write_npz",
+    "write_npz_lazy",
 ]

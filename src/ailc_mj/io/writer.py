@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ..loop import RunInfo, Solution, TrialRecord
 from ..model.reference import output_times
-from .atomic import write_json, write_npz
+from .atomic import write_json, write_npz, write_npz_lazy
 from .export import export_model
 from .identity import RunIdentity
 from .outputdir import OutputDir
@@ -24,6 +27,9 @@ class RunWriter:
         (the first one commits a replacement), the gathered arrays at ``on_finish``.
       identity: the run's :class:`RunIdentity`.
       history: the records of the trials already on disk (a resumed run).
+
+    ``trials.npz`` is stacked from the trial files, one array at a time (not from the
+    solution's records, which may hold only the last trial's arrays: ``keep="last"``).
     """
 
     def __init__(self, out: OutputDir, identity: RunIdentity, *, history: Sequence[TrialRecord] = ()) -> None:
@@ -77,17 +83,38 @@ class RunWriter:
         self.dir.commit()
 
     def on_finish(self, sol: Solution) -> None:
-        stacks = {
-            name.upper() if name in "uye" else name: sol.stack(name) for name in ("u", "y", "e", "position", "velocity")
-        }
         p = sol.info.problem
         target = self.dir.target
-        write_npz(
-            target / "trials.npz", t=output_times(p.dt, p.samples), R=p.reference, best_input=sol.best_input, **stacks
-        )
+        files = [trial_path(target, r.k) for r in sol.records]
+        arrays: dict[str, Callable[[], Any]] = {
+            "t": lambda: output_times(p.dt, p.samples),
+            "R": lambda: p.reference,
+            "best_input": lambda: sol.best_input,
+        }
+        for name in ("u", "y", "e", "position", "velocity"):
+            arrays[name.upper() if name in "uye" else name] = _stacker(files, name)
+        write_npz_lazy(target / "trials.npz", arrays)
         export_model(target, sol)
         self.rows = [r.metrics(self.names) for r in sol.records]
         self._summary(sol.status.value, sol.message, best_k=sol.best_k)
+
+
+def _stacker(files: Sequence[Path], name: str) -> Callable[[], np.ndarray]:
+    """The (trials x N ...) stack of the array ``name`` of the trial files ``files``, read one
+    file at a time (what ``np.stack`` of the records' arrays gives, bit for bit)."""
+
+    def stack() -> np.ndarray:
+        out: np.ndarray | None = None
+        for i, f in enumerate(files):
+            with np.load(f, allow_pickle=False) as z:
+                a = z[name]
+            if out is None:
+                out = np.empty((len(files), *a.shape), dtype=a.dtype)
+            out[i] = a
+        assert out is not None  # a finished run has a trial
+        return out
+
+    return stack
 
 
 __all__ = ["RunWriter"]

@@ -31,6 +31,7 @@ def run_ailc(
     *,
     observers: Sequence[Observer] = (),
     history: Sequence[TrialRecord] = (),
+    keep: str = "all",
 ) -> Solution:
     """Run (or continue) adaptive ILC of ``plant`` on ``problem`` with ``law``.
 
@@ -43,9 +44,12 @@ def run_ailc(
       observers: receive :meth:`Observer.on_start`, ``on_trial`` and ``on_finish``.
       history: records of trials already run (to resume); the run continues after them
         with the next input stored in the last one.
+      keep: "all" trials' arrays in the solution's records, or only the "last" one's (a run
+        whose observers write each trial to disk: memory independent of the trial count;
+        :class:`~ailc_mj.loop.RunStepper`).
     """
     check_plant_dt(plant, problem)
-    run = RunStepper(problem, law, options, observers=observers, history=history, limits=plant.ctrlrange)
+    run = RunStepper(problem, law, options, observers=observers, history=history, limits=plant.ctrlrange, keep=keep)
     return run_lockstep([run], SequentialTrials([plant]))[0]
 
 

@@ -8,7 +8,7 @@ record ``k`` holds ``U_k``, ``Y_k``, ``e_k`` and the estimate and certificate us
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -20,6 +20,13 @@ from .status import IdOutcome, Status
 
 SLIDER_NAMES = ("zeta", "omega_n")
 """The slider's parameters, whose rows keep their flat keys."""
+
+TRIAL_ARRAYS = ("u", "y", "e", "position", "velocity", "next_input")
+"""The fields of a :class:`TrialRecord` that grow with N (the rest are scalars or (np,) arrays)."""
+
+RELEASED: Array = np.zeros(0)
+"""What a released record (:meth:`TrialRecord.released`) holds in place of its trial arrays."""
+RELEASED.flags.writeable = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +76,19 @@ class TrialRecord:
     controller_seconds: float
     x0: Array = field(default_factory=lambda: np.zeros(2))
     estimate_accepted: bool = True
+
+    @property
+    def kept(self) -> bool:
+        """False for a :meth:`released` record, whose trial arrays are gone."""
+        return self.y is not RELEASED
+
+    def released(self) -> TrialRecord:
+        """This record without its trial arrays (:data:`TRIAL_ARRAYS`, each replaced by
+        :data:`RELEASED`; a None ``next_input`` stays None): what a run that keeps only its
+        last trial's arrays holds of the older trials (their files hold them; every scalar and
+        :meth:`metrics` are unchanged). At N = 1e6 a trial's arrays are 8 N bytes each per
+        channel: 76 MiB a trial for the planar arm's five (N, 2) arrays."""
+        return replace(self, **{f: RELEASED for f in TRIAL_ARRAYS if getattr(self, f) is not None})
 
     def metrics(self, names: Sequence[str] | None = None) -> dict[str, Any]:
         """The per-trial row of ``summary.json`` (plain floats).
@@ -148,7 +168,14 @@ class Solution:
 
     def stack(self, name: str) -> Array:
         """``(trials x N)`` (or ``(trials x N x channels)``) array of ``u``, ``y``, ``e``,
-        ``position`` or ``velocity``."""
+        ``position`` or ``velocity``; ValueError if the run released older trials' arrays
+        (``keep="last"``: read them from the run's trial files instead)."""
+        gone = [r.k for r in self.records if not r.kept]
+        if gone:
+            raise ValueError(
+                f"the arrays of trials {gone[0]}..{gone[-1]} were released (the run kept only its last trial's, "
+                'keep="last"); read them from the run directory (ailc_mj.io.load_trials)'
+            )
         return np.stack([getattr(r, name) for r in self.records])
 
     @property
@@ -156,4 +183,4 @@ class Solution:
         return np.array([r.rms_error for r in self.records])
 
 
-__all__ = ["SLIDER_NAMES", "RunInfo", "Solution", "TrialRecord"]
+__all__ = ["RELEASED", "SLIDER_NAMES", "TRIAL_ARRAYS", "RunInfo", "Solution", "TrialRecord"]

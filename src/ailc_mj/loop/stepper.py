@@ -82,6 +82,10 @@ class RunStepper:
       history: records of trials already run (to resume); the run continues after them
         with the next input stored in the last one.
       limits: the plant's actuator limits (its ``ctrlrange``), or None.
+      keep: "all" (default): every record keeps its trial arrays; "last": once trial ``k``'s
+        observers have had it, trial ``k - 1``'s record is :meth:`~ailc_mj.loop.TrialRecord.released`
+        (its arrays are in the run's trial files when a writer observes the run), so memory
+        does not grow with the trials; the best input is kept for the solution.
     """
 
     def __init__(
@@ -93,7 +97,11 @@ class RunStepper:
         observers: Sequence[Observer] = (),
         history: Sequence[TrialRecord] = (),
         limits: tuple[float, float] | tuple[Array, Array] | None = None,
+        keep: str = "all",
     ) -> None:
+        if keep not in ("all", "last"):
+            raise ValueError(f'keep must be "all" or "last", got {keep!r}')
+        self.keep = keep
         shape = problem.input_shape
         initial = options.initial_input
         u = np.zeros(shape) if initial is None else np.asarray(initial, dtype=np.float64).copy()
@@ -150,6 +158,12 @@ class RunStepper:
         self._data: list[TrialData] = []
         if options.identify_from == "all":
             self._data = [TrialData(r.u, r.y, r.x0 if options.x0_known else None) for r in self.records]
+        # the input of the trial of lowest error RMS (np.argmin's rule: the first of the lowest)
+        self._best: tuple[float, Array] | None = None
+        for rec in self.records:
+            self._note_best(rec)
+        if keep == "last":
+            self.records[:-1] = [r.released() for r in self.records[:-1]]
 
     @property
     def k(self) -> int:
@@ -226,13 +240,21 @@ class RunStepper:
             estimate_accepted=est.accepted,
         )
         self.records.append(rec)
+        self._note_best(rec)
         self._estimate, self._std = est.params, est.std_errors
         notify(self.observers, "on_trial", rec)
+        if self.keep == "last" and len(self.records) > 1:
+            self.records[-2] = self.records[-2].released()
 
         self.status, self.message = _stopping(self.records[:-1], rec, self.options)
         if self.status is None and next_u is not None:
             self._u = next_u
         return rec
+
+    def _note_best(self, rec: TrialRecord) -> None:
+        rms = rec.rms_error if math.isfinite(rec.rms_error) else math.inf
+        if self._best is None or rms < self._best[0]:
+            self._best = (rms, rec.u)
 
     def _identify(self, u: Array, y: Array, x0: Array) -> _Estimate:
         """``Phat_k`` from trial ``k`` (AILC), or the last accepted estimate kept (ILC, or a fit
@@ -294,13 +316,14 @@ class RunStepper:
         if not records:
             raise PlantError(self.message)
         best_k = int(np.argmin([r.rms_error if math.isfinite(r.rms_error) else math.inf for r in records]))
+        assert self._best is not None  # there is a record
         sol = Solution(
             info=self.info,
             records=records,
             status=self.status,
             message=self.message,
             best_k=best_k,
-            best_input=records[best_k].u,
+            best_input=records[best_k].u if records[best_k].kept else self._best[1],
         )
         notify(self.observers, "on_finish", sol)
         return sol
