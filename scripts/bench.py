@@ -224,7 +224,7 @@ def measure_example(preset: str, n: int, dt: float, duration: float | None = Non
     cfg = with_overrides(preset_config(preset), over)
     exp = build(cfg)
     assert exp.problem.samples == n, (exp.problem.samples, n)
-    sol = exp.run(observers=[Parts()])
+    sol = exp.run(observers=[Parts()], keep="last")  # as `ailc-mj run` does: older trials released
     recs = sol.records
     assert len(recs) == 5 and np.all(np.isfinite(sol.rms)), (sol.status, sol.message)
     later = range(2, len(recs))
