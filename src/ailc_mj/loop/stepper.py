@@ -82,10 +82,11 @@ class RunStepper:
       history: records of trials already run (to resume); the run continues after them
         with the next input stored in the last one.
       limits: the plant's actuator limits (its ``ctrlrange``), or None.
-      keep: "all" (default): every record keeps its trial arrays; "last": once trial ``k``'s
-        observers have had it, trial ``k - 1``'s record is :meth:`~ailc_mj.loop.TrialRecord.released`
-        (its arrays are in the run's trial files when a writer observes the run), so memory
-        does not grow with the trials; the best input is kept for the solution.
+      keep: "all" (default): every record keeps its trial arrays; "last": when trial ``k`` is
+        recorded (before its controller runs), trial ``k - 1``'s record, which the observers
+        have had, is :meth:`~ailc_mj.loop.TrialRecord.released` (its arrays are in the run's
+        trial files when a writer observes the run), so memory does not grow with the trials;
+        the best input is kept for the solution.
     """
 
     def __init__(
@@ -202,6 +203,9 @@ class RunStepper:
         """Take the measurement of trial ``k``: identify, update, certify, check the stopping rules."""
         if self.done:
             raise RuntimeError(f"the run has stopped ({self.status}); no further trial can be recorded")
+        if self.keep == "last" and self.records:
+            # trial k - 1 is with the observers (on disk): free its arrays before trial k's controller
+            self.records[-1] = self.records[-1].released()
         u, x0 = self._u, self._x0
         t1 = time.perf_counter()
         e = self.problem.reference - meas.y
@@ -243,8 +247,6 @@ class RunStepper:
         self._note_best(rec)
         self._estimate, self._std = est.params, est.std_errors
         notify(self.observers, "on_trial", rec)
-        if self.keep == "last" and len(self.records) > 1:
-            self.records[-2] = self.records[-2].released()
 
         self.status, self.message = _stopping(self.records[:-1], rec, self.options)
         if self.status is None and next_u is not None:
