@@ -42,7 +42,10 @@ its Riccati gains, update), timed by wrapping the loop's ``identify`` and ``cert
 Riccati recursion ``LQTracking.gains`` (the results are unchanged; the certificate runs before
 the update and is the first to ask for the gains, which are counted as the law's), the
 iteration time (trial + later controller; and trial + first controller) and the peak
-resident memory (ru_maxrss). Ratios from the one run: later (and first) controller / trial at
+resident memory (ru_maxrss); the runs keep only the last trial's arrays (``keep="last"``, as
+``ailc-mj run``). Also the CPU times (``process_time``) of the trial and of the later
+controller (``trial_cpu_s``, ``later_cpu_s``, ``iteration_cpu_s``), whose ratios move much
+less with the machine's load than the wall times'. Ratios from the one run: later (and first) controller / trial at
 1e4 (issue 11: <= 0.5 for the servo), iteration t(1e6)/t(1e5) (<= 12), peak at 1e6 (< 1 GiB).
 
     python scripts/bench.py --examples            # servo and arm, N = 1e4, 1e5, 1e6
@@ -224,7 +227,26 @@ def measure_example(preset: str, n: int, dt: float, duration: float | None = Non
     cfg = with_overrides(preset_config(preset), over)
     exp = build(cfg)
     assert exp.problem.samples == n, (exp.problem.samples, n)
-    sol = exp.run(observers=[Parts()], keep="last")  # as `ailc-mj run` does: older trials released
+    # CPU time (process_time) of each trial and of the controller after it: on a shared
+    # machine the wall times' ratios move with the load, the CPU times' much less
+    cpu: dict[str, list[float]] = {"trial": [], "controller": [], "mark": [0.0]}
+    run_trial = exp.plant.run_trial
+
+    def cpu_trial(*args, **kwargs):
+        c0 = time.process_time()
+        try:
+            return run_trial(*args, **kwargs)
+        finally:
+            cpu["trial"].append(time.process_time() - c0)
+            cpu["mark"][0] = time.process_time()
+
+    class CpuParts(Parts):
+        def on_trial(self, rec) -> None:
+            cpu["controller"].append(time.process_time() - cpu["mark"][0])
+            super().on_trial(rec)
+
+    exp.plant.run_trial = cpu_trial  # type: ignore[method-assign]
+    sol = exp.run(observers=[CpuParts()], keep="last")  # as `ailc-mj run` does: older trials released
     recs = sol.records
     assert len(recs) == 5 and np.all(np.isfinite(sol.rms)), (sol.status, sol.message)
     later = range(2, len(recs))
@@ -245,6 +267,9 @@ def measure_example(preset: str, n: int, dt: float, duration: float | None = Non
         "later_s": later_s,
         "later_parts": {key: med(key, later) for key in parts[1]},
         "iteration_s": trial_s + later_s,
+        "trial_cpu_s": statistics.median(cpu["trial"]),
+        "later_cpu_s": statistics.median(cpu["controller"][k] for k in later),
+        "iteration_cpu_s": statistics.median(cpu["trial"]) + statistics.median(cpu["controller"][k] for k in later),
         "first_iteration_s": trial_s + first_s,
         "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "peak_after_trial_mib": peaks,
@@ -281,6 +306,8 @@ def run_examples(sizes: list[int], dt: float, duration: float | None, as_json: b
             ratios[f"{preset}: iteration t(1e6)/t(1e5)"] = b["iteration_s"] / a["iteration_s"]
             ratios[f"{preset}: first iteration t(1e6)/t(1e5)"] = b["first_iteration_s"] / a["first_iteration_s"]
             ratios[f"{preset}: MuJoCo trial t(1e6)/t(1e5)"] = b["trial_s"] / a["trial_s"]
+            ratios[f"{preset}: iteration CPU t(1e6)/t(1e5)"] = b["iteration_cpu_s"] / a["iteration_cpu_s"]
+            ratios[f"{preset}: MuJoCo trial CPU t(1e6)/t(1e5)"] = b["trial_cpu_s"] / a["trial_cpu_s"]
             ratios[f"{preset}: later controller t(1e6)/t(1e5)"] = b["later_s"] / a["later_s"]
             ratios[f"{preset}: peak MiB at 1e6"] = b["peak_mib"]
     if as_json:
