@@ -88,7 +88,9 @@ class TrialRecord:
         last trial's arrays holds of the older trials (their files hold them; every scalar and
         :meth:`metrics` are unchanged). At N = 1e6 a trial's arrays are 8 N bytes each per
         channel: 76 MiB a trial for the planar arm's five (N, 2) arrays."""
-        return replace(self, **{f: RELEASED for f in TRIAL_ARRAYS if getattr(self, f) is not None})
+        gone = RELEASED
+        nxt = None if self.next_input is None else gone
+        return replace(self, u=gone, y=gone, e=gone, position=gone, velocity=gone, next_input=nxt)
 
     def metrics(self, names: Sequence[str] | None = None) -> dict[str, Any]:
         """The per-trial row of ``summary.json`` (plain floats).
