@@ -51,3 +51,34 @@ def test_inside_the_preset_boxes_the_first_fit_is_unique_and_converged() -> None
     assert first.id_status is IdOutcome.CONVERGED and first.estimate_accepted
     truth = exp.true_params
     assert max(abs(first.estimate - truth) / truth) < 1e-3
+
+
+@pytest.mark.slow
+def test_the_search_keeps_only_the_best_fits_jacobian_and_gives_the_same_result(monkeypatch) -> None:
+    # Each refinement's Jacobian is (rows x parameters): 92 MiB for the arm at N = 1e6. The
+    # search keeps the best fit's alone; the result must be what keeping all of them gives.
+    from ailc_mj.identification.multistart import Search
+
+    def run() -> tuple[object, list[int]]:
+        held: list[int] = []
+        refine = Search.refine
+
+        def counting(self: Search, *args: object, **kwargs: object) -> None:
+            refine(self, *args, **kwargs)
+            held.append(sum(f.jacobian is not None for f in self.fits))
+
+        monkeypatch.setattr(Search, "refine", counting)
+        sol = build(_servo({})).run()
+        monkeypatch.setattr(Search, "refine", refine)
+        return sol, held
+
+    sol, held = run()
+    assert len(held) >= 3 and max(held) == 1  # the uniqueness search refines several starts
+    monkeypatch.setattr(Search, "_keep_best_jacobian", lambda self: None)
+    every, held_all = run()
+    assert max(held_all) > 1  # the check above can fail: without the drop, more are held
+    for a, b in zip(sol.records, every.records, strict=True):
+        assert a.id_status is b.id_status
+        assert a.estimate.tobytes() == b.estimate.tobytes()
+        assert a.std_errors.tobytes() == b.std_errors.tobytes()
+        assert a.rms_error == b.rms_error

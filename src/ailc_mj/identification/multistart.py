@@ -8,6 +8,7 @@ See :mod:`~ailc_mj.identification.output_error` for the rules.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -79,6 +80,16 @@ class Search:
                 prob, theta0, self.lo, self.hi, self.nx, self.options, abandon=abandon, known=known, start=start
             )
         )
+        self._keep_best_jacobian()
+
+    def _keep_best_jacobian(self) -> None:
+        """Drop the Jacobian of every fit but the best (the first of least cost, the one
+        :meth:`settled` and the result read): only that one is ever read again, and each is
+        (rows x parameters) numbers: 92 MiB for the arm at N = 1e6, one per refinement."""
+        best = min(self.fits, key=lambda f: f.cost)
+        for i, f in enumerate(self.fits):
+            if f is not best and f.jacobian is not None:
+                self.fits[i] = replace(f, jacobian=None, theta_jacobian=None)
 
     def explaining_alternatives(self, best: Fit, se: Array, margin: float) -> list[Fit]:
         """The converged fits other than ``best`` that explain the data as well: below the
