@@ -63,7 +63,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)  # before the sweep machinery loads: a bad spec answers at once
     try:
         from ..sweep.executors import SweepWorkerError
-        from ..sweep.finish import finish_sweep
         from ..sweep.runner import check_pool, run_sweep
         from ..sweep.store import SweepStore
     except ImportError as exc:
@@ -76,6 +75,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         report = run_sweep(
             spec, store, workers=args.workers, dask=args.dask, chunk_size=args.chunk_size, progress=progress
         )
+        # imported here, not above: the workers start without waiting for it (the runner
+        # loads it in the background while they run)
+        from ..sweep.finish import finish_sweep
+
         files = finish_sweep(spec, store, report, figures=not args.no_figures, command=args.argv)
     except KeyboardInterrupt as exc:
         store.abort()

@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from .._types import Array
 from ..model import DiscreteModel, lifted
@@ -63,6 +62,8 @@ def _one_way_impulse(q: Any, n: int, scale: float = 1.0) -> Array:
         sos[:, 2] /= scale**2
         sos[:, 4] /= scale
         sos[:, 5] /= scale**2
+    import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
     f: Array = scipy.signal.sosfilt(sos, unit(n))
     return f
 
@@ -85,6 +86,8 @@ def _weighted_product_bound(f_of: Callable[[float], Array], fs: Array, n: int, r
 
 
 def _filter_pole_radius(q: Any) -> float:
+    import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
     return float(np.max(np.abs(scipy.signal.sos2zpk(q.sos)[1])))
 
 
@@ -96,6 +99,8 @@ def filtered_toeplitz_case(update: Any, true: DiscreteModel, o: Options) -> Boun
     if not np.all(np.isfinite(m)):
         return generic_case(update, true, None, o)
     f = _one_way_impulse(q, n)
+    import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
     fs = scipy.signal.sosfilt(q.sos, m)
     cf = toeplitz_norm_bound(f)
     sigma_upper = min(cf * toeplitz_norm_bound(fs), cf * cf * toeplitz_norm_bound(m))
@@ -231,6 +236,8 @@ def _odd_padding_weight(update: LawUpdate, true: DiscreteModel, n: int) -> float
         m = iteration_matvec(update.inner, true, unit(n))
     if not np.all(np.isfinite(m)):
         return None
+    import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
     fs = scipy.signal.sosfilt(q.sos, m)
     d = np.arange(n, dtype=np.float64)
     r_f = _filter_pole_radius(q)

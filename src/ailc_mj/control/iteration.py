@@ -24,7 +24,6 @@ from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
 
 from .._types import Array, ComplexArray
@@ -113,6 +112,8 @@ def iteration_symbol(update: LawUpdate, true: DiscreteModel, w: Array, n: int | 
             inner = _learn_symbol(update.inner, w, n)
             if inner is None:
                 return None
+            import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
             _, h = scipy.signal.sosfreqz(update.q.sos, worN=w)
             q = (np.abs(h) ** 2)[:, None, None]  # the same filter on every channel
             lg = inner @ block_symbol(true, w)
@@ -125,6 +126,8 @@ def iteration_symbol(update: LawUpdate, true: DiscreteModel, w: Array, n: int | 
         inner = _learn_symbol(update.inner, w, n)
         if inner is None:
             return None
+        import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
         _, h = scipy.signal.sosfreqz(update.q.sos, worN=w)
         q = np.abs(h) ** 2
         sym: ComplexArray = q * (1.0 - inner * g) if isinstance(update, FilteredUpdate) else 1.0 - inner * q * g

@@ -62,7 +62,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike
 
 from .._choices import QPadding, names
@@ -111,6 +110,8 @@ class ZeroPhaseLowPass:
             raise ValueError(f"q_padding must be one of {list(PADDINGS)}, got {self.padding!r}")
         if self.padlen is not None and (not isinstance(self.padlen, int) or self.padlen < 0):
             raise ValueError(f"padlen must be a non-negative integer or None, got {self.padlen!r}")
+        import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
         sos = scipy.signal.butter(self.order, self.cutoff_hz, btype="low", output="sos", fs=1.0 / self.dt)
         object.__setattr__(self, "sos", sos)
         object.__setattr__(self, "_zi", scipy.signal.sosfilt_zi(sos))
@@ -127,14 +128,20 @@ class ZeroPhaseLowPass:
         """``g`` (m,): the filter's response to zero input from the initial state ``zi``."""
         if self.padding == "zero":
             return np.zeros(m)
+        import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
         g: Array = scipy.signal.sosfilt(self.sos, np.zeros(m), zi=self._zi)[0]
         return g
 
     def _forward(self, x: Array, g: Array) -> Array:
+        import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
         y: Array = scipy.signal.sosfilt(self.sos, x) + g * x[0]
         return y
 
     def _forward_t(self, w: Array, g: Array) -> Array:
+        import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
         out: Array = scipy.signal.sosfilt(self.sos, w[::-1])[::-1]
         out[0] += np.einsum("i,i->", g, w)  # not BLAS ddot: threaded OpenBLAS took ms under load
         return out
@@ -183,6 +190,8 @@ class ZeroPhaseLowPass:
 
     def gain(self, freq_hz: ArrayLike) -> Array:
         """``|H(f)|^2``: the interior (zero-phase) gain of ``Q`` at ``freq_hz``."""
+        import scipy.signal  # lazily: 0.4-1.4 s to import, and most runs never need it
+
         _, h = scipy.signal.sosfreqz(self.sos, worN=np.atleast_1d(np.asarray(freq_hz, float)), fs=1.0 / self.dt)
         gain: Array = np.abs(h) ** 2
         return gain
