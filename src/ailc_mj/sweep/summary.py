@@ -51,8 +51,10 @@ def _num(values: Sequence[Any]) -> np.ndarray:
 def _stats(agg: Row, metric: str, values: Sequence[Any]) -> None:
     v = _num(values)
     v = v[np.isfinite(v)]
-    for name, q in (("median", 50), ("p10", 10), ("p90", 90)):
-        agg[f"{name}_{metric}"] = float(np.percentile(v, q)) if v.size else math.nan
+    # one call for the three (each q interpolated alone: the same values as three calls)
+    qs = np.percentile(v, (50, 10, 90)) if v.size else np.full(3, math.nan)
+    for name, q in zip(("median", "p10", "p90"), qs, strict=True):
+        agg[f"{name}_{metric}"] = float(q)
     agg[f"max_{metric}"] = float(v.max()) if v.size else math.nan
 
 
