@@ -16,6 +16,7 @@ look-up (:mod:`~ailc_mj.config.paths`), the laws a config can name
 
 from .laws import LAW_NAMES as LAW_NAMES
 from .laws import LAWS as LAWS
+from .paths import initial_input_path as initial_input_path
 from .paths import resolve_model_path as resolve_model_path
 from .presets import PRESETS as PRESETS
 from .presets import preset_config as preset_config
@@ -51,6 +52,7 @@ __all__ = [
     "check_noise",
     "check_steps",
     "from_dict",
+    "initial_input_path",
     "load_toml",
     "preset_config",
     "read_toml",

@@ -30,4 +30,15 @@ def resolve_model_path(config: ExperimentConfig) -> Path:
     return packaged_model(p.name) or candidates[0]
 
 
-__all__ = ["packaged_model", "resolve_model_path"]
+def initial_input_path(config: ExperimentConfig) -> Path | None:
+    """Where ``controller.initial_input`` is read from: as given, else beside the config file."""
+    name = config.controller.initial_input
+    if name is None:
+        return None
+    p = Path(name)
+    if not p.is_absolute() and not p.exists() and config.base_dir:
+        p = Path(config.base_dir) / p
+    return p
+
+
+__all__ = ["initial_input_path", "packaged_model", "resolve_model_path"]

@@ -2,25 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._types import Array
-from ..config import ConfigError, ExperimentConfig
-
-
-def initial_input_path(config: ExperimentConfig) -> Path | None:
-    """Where ``controller.initial_input`` is read from: as given, else beside the config file."""
-    name = config.controller.initial_input
-    if name is None:
-        return None
-    p = Path(name)
-    if not p.is_absolute() and not p.exists() and config.base_dir:
-        p = Path(config.base_dir) / p
-    return p
+from ..config import ConfigError, ExperimentConfig, initial_input_path
 
 
 def load_initial_input(config: ExperimentConfig, inputs: int = 1) -> Array | None:

@@ -195,7 +195,9 @@ def log_std_errors(jac: Array, var: float, free: NDArray[np.bool_]) -> Array:
     out = np.full(k, np.nan)
     if not np.any(free):
         return out
-    j = jac[:, keep]
+    # all columns kept: the Jacobian itself, not a copy (2N x p numbers: 96 MB for the arm at
+    # N = 1e6; the product is the same one either way)
+    j = jac if keep.all() and jac.flags.c_contiguous else jac[:, keep]
     try:
         cov = var * np.linalg.inv(j.T @ j)
     except np.linalg.LinAlgError:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..config import ConfigError, ExperimentConfig, resolve_model_path
+from ..config import ConfigError, ExperimentConfig, initial_input_path, resolve_model_path
 
 if TYPE_CHECKING:
     from .spec import RunSpec
@@ -100,8 +100,6 @@ class FileShipper:
                     plant = dataclasses.replace(plant, model=f"file:{got[0]}")
                 elif str(path) != plant.model:  # as this process resolved it, not the worker's directory
                     plant = dataclasses.replace(plant, model=str(path))
-            from ..experiment.inputs import initial_input_path  # the one rule; the experiment loads lazily
-
             got = self._ship(initial_input_path(c), mjcf=False)
             if got is not None:
                 files[got[0]] = got[1]
