@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
 from .schema import ExperimentConfig
 
 
+@lru_cache(maxsize=64)
 def packaged_model(name: str) -> Path | None:
-    """The MJCF ``name`` packaged with ailc_mj (``ailc_mj/_models/``), or None if there is none."""
+    """The MJCF ``name`` packaged with ailc_mj (``ailc_mj/_models/``), or None if there is none.
+
+    Cached: the package's files do not change while it runs, and a sweep's main process asks
+    once per run (0.2 ms each through importlib.resources)."""
     path = Path(str(resources.files("ailc_mj").joinpath("_models", name)))
     return path if path.is_file() else None
 
