@@ -154,8 +154,8 @@ class Problem:
                 jac[row : row + n, :k] = (gamma * dp[:, None]).T
             else:
                 shape = gamma.shape[1:]
-                cols = [self._weigh(gamma[i].reshape(-1), shape) * dp[i] for i in range(k)]
-                jac[row : row + n, :k] = np.stack(cols, axis=1)
+                for i in range(k):  # column by column: the same values, no (n x k) temporary
+                    jac[row : row + n, i] = self._weigh(gamma[i].reshape(-1), shape) * dp[i]
             if self.estimate_x0:
                 nx, steps = self.n_states, t.u.shape[0]
                 for c, f in enumerate(self._free_basis(sens.model, steps)):
