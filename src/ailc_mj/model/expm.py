@@ -57,11 +57,21 @@ def expm_minus_identity(x: Array) -> Array:
     it is as accurate as ``scipy.linalg.expm`` (tested) and does not go through threaded
     BLAS (README, "Performance").
     """
+    return _scaled_series(x, _squarings(x))
+
+
+def _squarings(x: Array) -> int:
+    """The doublings ``s`` that bring ``|x / 2^s|_1`` to at most 1/8."""
     norm = float(np.max(np.sum(np.abs(x), axis=0)))
-    s = max(0, math.ceil(math.log2(norm * 8.0))) if norm > 0.125 else 0
+    return max(0, math.ceil(math.log2(norm * 8.0))) if norm > 0.125 else 0
+
+
+def _scaled_series(x: Array, s: int) -> Array:
+    """``exp(x) - I`` with ``s`` doublings (:func:`expm_minus_identity`), for one matrix or a
+    stack of them (the same operations on each: matmul multiplies a stack slice by slice)."""
     y = x / (2.0**s)
     # Horner: y (I + y/2 (I + y/3 (... (I + y/12)))) = sum_(j=1..12) y^j / j!
-    eye = np.eye(x.shape[0])
+    eye = np.eye(x.shape[-1])
     acc = eye + y / 12.0
     for j in range(11, 1, -1):
         acc = eye + (y @ acc) / j
@@ -79,20 +89,10 @@ def _expm_minus_identity_stack(xs: Array) -> Array:
     products, the same operations on each matrix (numpy's matmul multiplies a stack slice by
     slice with the same kernel), in one pass of Python instead of K; else one by one.
     """
-    norms = [float(np.max(np.sum(np.abs(x), axis=0))) for x in xs]
-    squarings = {max(0, math.ceil(math.log2(v * 8.0))) if v > 0.125 else 0 for v in norms}
+    squarings = {_squarings(x) for x in xs}
     if len(squarings) != 1:
         return np.stack([expm_minus_identity(x) for x in xs])
-    s = squarings.pop()
-    y = xs / (2.0**s)
-    eye = np.eye(xs.shape[-1])
-    acc = eye + y / 12.0
-    for j in range(11, 1, -1):
-        acc = eye + (y @ acc) / j
-    out = y @ acc
-    for _ in range(s):
-        out = 2.0 * out + out @ out
-    return out
+    return _scaled_series(xs, squarings.pop())
 
 
 def power_minus_identity(d: Array, k: int) -> Array:
