@@ -13,7 +13,7 @@ from .._types import Array
 from ..config import ConfigError, ExperimentConfig, check_noise
 from ..control import LearningLaw
 from ..identification import IdentificationOptions
-from ..loop import LoopOptions, Observer, Problem, RunStepper, Solution, TrialRecord, run_ailc
+from ..loop import Keep, LoopOptions, Observer, Problem, RunStepper, Solution, TrialRecord, run_ailc
 from ..model import SpringMassDamper
 from ..model.reference import reference
 from ..plant import Plant
@@ -45,7 +45,7 @@ class Experiment:
         return self.options.initial_input
 
     def run(
-        self, observers: Sequence[Observer] = (), *, history: Sequence[TrialRecord] = (), keep: str = "all"
+        self, observers: Sequence[Observer] = (), *, history: Sequence[TrialRecord] = (), keep: Keep = "all"
     ) -> Solution:
         """Run the experiment (continuing after ``history``); noise is seeded by ``trial.seed``;
         ``keep``: every trial's arrays in the solution, or the "last" one's (:func:`~ailc_mj.loop.run_ailc`)."""

@@ -22,12 +22,14 @@ from .records import Solution as Solution
 from .records import TrialRecord as TrialRecord
 from .status import IdOutcome as IdOutcome
 from .status import Status as Status
+from .stepper import Keep as Keep
 from .stepper import RunStepper as RunStepper
 from .stepper import trial_rng as trial_rng
 
 __all__ = [
     "DeferredStart",
     "IdOutcome",
+    "Keep",
     "LoopOptions",
     "Observer",
     "Problem",

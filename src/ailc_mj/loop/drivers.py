@@ -20,7 +20,7 @@ from ..plant import BatchablePlant, Plant, PlantError, SequentialTrials, TrialBa
 from .observers import Observer
 from .problem import LoopOptions, Problem
 from .records import Solution, TrialRecord
-from .stepper import RunStepper
+from .stepper import Keep, RunStepper
 
 
 def run_ailc(
@@ -31,7 +31,7 @@ def run_ailc(
     *,
     observers: Sequence[Observer] = (),
     history: Sequence[TrialRecord] = (),
-    keep: str = "all",
+    keep: Keep = "all",
 ) -> Solution:
     """Run (or continue) adaptive ILC of ``plant`` on ``problem`` with ``law``.
 

@@ -176,7 +176,7 @@ class Solution:
         if gone:
             raise ValueError(
                 f"the arrays of trials {gone[0]}..{gone[-1]} were released (the run kept only its last trial's, "
-                'keep="last"); read them from the run directory (ailc_mj.io.load_trials)'
+                'keep="last"); read them from the run directory (ailc_mj.io.rundata.load_trials)'
             )
         return np.stack([getattr(r, name) for r in self.records])
 

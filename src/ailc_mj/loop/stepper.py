@@ -32,6 +32,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -44,6 +45,9 @@ from .observers import Observer, notify
 from .problem import LoopOptions, Problem
 from .records import RunInfo, Solution, TrialRecord
 from .status import IdOutcome, Status
+
+Keep = Literal["all", "last"]
+"""What a run keeps of its trials' arrays in memory (:class:`RunStepper`'s ``keep``)."""
 
 
 def trial_rng(seed: int, k: int) -> np.random.Generator:
@@ -98,9 +102,9 @@ class RunStepper:
         observers: Sequence[Observer] = (),
         history: Sequence[TrialRecord] = (),
         limits: tuple[float, float] | tuple[Array, Array] | None = None,
-        keep: str = "all",
+        keep: Keep = "all",
     ) -> None:
-        if keep not in ("all", "last"):
+        if keep not in get_args(Keep):
             raise ValueError(f'keep must be "all" or "last", got {keep!r}')
         self.keep = keep
         shape = problem.input_shape
@@ -159,10 +163,11 @@ class RunStepper:
         self._data: list[TrialData] = []
         if options.identify_from == "all":
             self._data = [TrialData(r.u, r.y, r.x0 if options.x0_known else None) for r in self.records]
-        # the input of the trial of lowest error RMS (np.argmin's rule: the first of the lowest)
-        self._best: tuple[float, Array] | None = None
-        for rec in self.records:
-            self._note_best(rec)
+        # the trial of lowest error RMS (non-finite counts as inf; the first of the lowest) and
+        # its input, kept apart from the records, which keep="last" releases
+        self._best: tuple[float, int, Array] | None = None
+        for i, rec in enumerate(self.records):
+            self._note_best(i, rec)
         if keep == "last":
             self.records[:-1] = [r.released() for r in self.records[:-1]]
 
@@ -244,7 +249,7 @@ class RunStepper:
             estimate_accepted=est.accepted,
         )
         self.records.append(rec)
-        self._note_best(rec)
+        self._note_best(len(self.records) - 1, rec)
         self._estimate, self._std = est.params, est.std_errors
         notify(self.observers, "on_trial", rec)
 
@@ -253,10 +258,10 @@ class RunStepper:
             self._u = next_u
         return rec
 
-    def _note_best(self, rec: TrialRecord) -> None:
+    def _note_best(self, i: int, rec: TrialRecord) -> None:
         rms = rec.rms_error if math.isfinite(rec.rms_error) else math.inf
         if self._best is None or rms < self._best[0]:
-            self._best = (rms, rec.u)
+            self._best = (rms, i, rec.u)
 
     def _identify(self, u: Array, y: Array, x0: Array) -> _Estimate:
         """``Phat_k`` from trial ``k`` (AILC), or the last accepted estimate kept (ILC, or a fit
@@ -317,15 +322,15 @@ class RunStepper:
             self.message = f"ran all {self.options.iterations} learning updates; error RMS {last:.3g}{unit}"
         if not records:
             raise PlantError(self.message)
-        best_k = int(np.argmin([r.rms_error if math.isfinite(r.rms_error) else math.inf for r in records]))
         assert self._best is not None  # there is a record
+        _, best_k, best_input = self._best
         sol = Solution(
             info=self.info,
             records=records,
             status=self.status,
             message=self.message,
             best_k=best_k,
-            best_input=records[best_k].u if records[best_k].kept else self._best[1],
+            best_input=best_input,
         )
         notify(self.observers, "on_finish", sol)
         return sol
@@ -374,4 +379,4 @@ def _with_x0(opts: IdentificationOptions, estimate_x0: bool) -> IdentificationOp
     return opts if opts.estimate_x0 == estimate_x0 else replace(opts, estimate_x0=estimate_x0)
 
 
-__all__ = ["RunStepper", "trial_rng"]
+__all__ = ["Keep", "RunStepper", "trial_rng"]
