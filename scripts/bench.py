@@ -256,6 +256,8 @@ def measure_example(preset: str, n: int, dt: float, duration: float | None = Non
         return statistics.median(parts[k][key] for k in ks)
 
     trial_s = statistics.median(r.trial_seconds for r in recs)
+    trial_cpu = statistics.median(cpu["trial"])
+    later_cpu = statistics.median(cpu["controller"][k] for k in later)
     first_s = recs[1].controller_seconds
     later_s = statistics.median(recs[k].controller_seconds for k in later)
     return {
@@ -268,9 +270,9 @@ def measure_example(preset: str, n: int, dt: float, duration: float | None = Non
         "later_s": later_s,
         "later_parts": {key: med(key, later) for key in parts[1]},
         "iteration_s": trial_s + later_s,
-        "trial_cpu_s": statistics.median(cpu["trial"]),
-        "later_cpu_s": statistics.median(cpu["controller"][k] for k in later),
-        "iteration_cpu_s": statistics.median(cpu["trial"]) + statistics.median(cpu["controller"][k] for k in later),
+        "trial_cpu_s": trial_cpu,
+        "later_cpu_s": later_cpu,
+        "iteration_cpu_s": trial_cpu + later_cpu,
         "first_iteration_s": trial_s + first_s,
         "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "peak_after_trial_mib": peaks,
