@@ -120,15 +120,14 @@ def run_sweep(
       on_chunk: called with (runs done, runs total) after each stored chunk.
     """
     workers = check_pool(workers, chunk_size)
-    data = spec.to_dict()
     if isinstance(out, SweepStore):
         if out.dir is None:
             raise ValueError("run_sweep needs a prepared SweepStore (SweepStore.prepare) or a directory")
-        return _run(spec, data, out, out.done_runs(), workers, dask, chunk_size, progress, on_chunk)
+        return _run(spec, out, out.done_runs(), workers, dask, chunk_size, progress, on_chunk)
     store = SweepStore(out)
-    done = store.prepare(data, resume=resume, force=force)
+    done = store.prepare(spec.to_dict(), resume=resume, force=force)
     try:
-        return _run(spec, data, store, done, workers, dask, chunk_size, progress, on_chunk)
+        return _run(spec, store, done, workers, dask, chunk_size, progress, on_chunk)
     except BaseException:
         store.abort()
         raise
@@ -185,7 +184,6 @@ def _flush_quietly(flush: Callable[[], None]) -> None:
 
 def _run(
     spec: SweepSpec,
-    data: dict[str, Any],
     store: SweepStore,
     done: set[int],
     workers: int,
@@ -194,7 +192,6 @@ def _run(
     progress: bool,
     on_chunk: Callable[[int, int], None] | None,
 ) -> SweepReport:
-    del data  # the tasks carry resolved configs, not the spec
     every = spec.expand()
     todo = [r for r in every if r.run not in done]
     per_point = [0] * spec.points  # finished runs of each point, for "points done"
