@@ -71,24 +71,36 @@ def finite(value: Any) -> bool:
 _LITERALS = {name for name in _choices.__all__ if typing.get_origin(getattr(_choices, name)) is typing.Literal}
 
 
+_FieldKinds = tuple[tuple[str, bool, tuple[tuple[str, Any], ...]], ...]
+_FIELD_KINDS: dict[type, _FieldKinds] = {}
+
+
+def _field_kinds(cls: type) -> _FieldKinds:
+    """Per field of the dataclass ``cls``: (name, None allowed, the ``_KINDS`` its annotation
+    names); parsed once per class (a sweep builds and checks thousands of configs)."""
+    if cls not in _FIELD_KINDS:
+        out = []
+        for f in dataclasses.fields(cls):
+            kinds = ["str" if k.strip() in _LITERALS else k.strip() for k in str(f.type).split("|")]
+            out.append((f.name, "None" in kinds, tuple(_KINDS[k] for k in kinds if k in _KINDS)))
+        _FIELD_KINDS[cls] = tuple(out)
+    return _FIELD_KINDS[cls]
+
+
 def check_types(section: str, obj: Any) -> None:
     """Check every field of the dataclass ``obj`` against its annotation (see ``_KINDS``).
 
     Numbers must also be finite: no key of a config has a meaning for NaN or infinity.
     """
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        kinds = ["str" if k.strip() in _LITERALS else k.strip() for k in str(f.type).split("|")]
-        if value is None and "None" in kinds:
-            continue
-        known = [_KINDS[k] for k in kinds if k in _KINDS]
-        if not known:
+    for name, optional, known in _field_kinds(type(obj)):
+        value = getattr(obj, name)
+        if (value is None and optional) or not known:
             continue
         if not any(accepts(value) for _, accepts in known):
-            expected = " or ".join(what for what, _ in known) + (" (or left out)" if "None" in kinds else "")
-            raise ConfigError(f"{section}.{f.name} must be {expected}, got {value!r}")
+            expected = " or ".join(what for what, _ in known) + (" (or left out)" if optional else "")
+            raise ConfigError(f"{section}.{name} must be {expected}, got {value!r}")
         if not finite(value):
-            raise ConfigError(f"{section}.{f.name} must be finite, got {value!r}")
+            raise ConfigError(f"{section}.{name} must be finite, got {value!r}")
 
 
 def check_noise(key: str, value: float | None) -> None:

@@ -12,13 +12,30 @@
   rank of the information matrix: the directions the data cannot determine).
 """
 
-from .data import Identification as Identification
-from .data import IdentificationOptions as IdentificationOptions
-from .data import TrialData as TrialData
-from .initial import arx_initial_estimate as arx_initial_estimate
-from .initial import integral_initial_estimate as integral_initial_estimate
-from .output_error import identify as identify
-from .status import IdStatus as IdStatus
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy
+
+if TYPE_CHECKING:
+    from .data import Identification as Identification
+    from .data import IdentificationOptions as IdentificationOptions
+    from .data import TrialData as TrialData
+    from .initial import arx_initial_estimate as arx_initial_estimate
+    from .initial import integral_initial_estimate as integral_initial_estimate
+    from .output_error import identify as identify
+    from .status import IdStatus as IdStatus
+
+# Loaded on first use (PEP 562): `loop.status` needs IdStatus, not the search (scipy.special).
+_WHERE = {
+    "Identification": "data",
+    "IdentificationOptions": "data",
+    "TrialData": "data",
+    "arx_initial_estimate": "initial",
+    "integral_initial_estimate": "initial",
+    "identify": "output_error",
+    "IdStatus": "status",
+}
+__getattr__ = lazy(__name__, _WHERE, globals())
 
 __all__ = [
     "IdStatus",

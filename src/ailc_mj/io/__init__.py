@@ -12,8 +12,9 @@
 - :mod:`~ailc_mj.io.provenance`: the command, version and commit a result file names.
 """
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy
 
 if TYPE_CHECKING:
     from .atomic import atomic_path as atomic_path
@@ -64,14 +65,7 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    where = _WHERE.get(name)
-    if where is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(f".{where}", __name__), name)
-    globals()[name] = value
-    return value
-
+__getattr__ = lazy(__name__, _WHERE, globals())
 
 __all__ = [
     "OutputDir",

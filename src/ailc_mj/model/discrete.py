@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
+from .recursion import all_pole
 from .statespace import StateSpace
 
 if TYPE_CHECKING:
@@ -206,9 +207,10 @@ class DiscreteModel:
         """``G^-1 z`` ((N,) or (N, m)): the input that makes the model (from rest) output ``Y = z``.
 
         SISO: Appendix A's forward substitution, run as the factorized inverse ``a(q) / b(q)``
-        of :attr:`inverse_filter`: differences, then one compiled recursion (``lfilter``)
-        whose pole is the model's zero. Why not the blocked engine on the state-space inverse
-        system (:meth:`ailc_mj.model.StateSpace.inverse`): that system's Markov parameters are
+        of :attr:`inverse_filter`: differences, then one compiled recursion (``lfilter``,
+        reached by :func:`ailc_mj.model.recursion.all_pole`) whose pole is the model's zero.
+        Why not the blocked engine on the state-space inverse system
+        (:meth:`ailc_mj.model.StateSpace.inverse`): that system's Markov parameters are
         ``~1/h_1`` and alternate (pole near -1), so a block's convolution sums large terms
         that cancel, and it lost 30 to 100 times more than this sequential form (measured
         against mpmath). MIMO (square, ``H_1`` invertible): the same idea in matrix form,
@@ -231,9 +233,7 @@ class DiscreteModel:
             np.subtract(d[1:], d[:-1], out=nxt[1:])
             d = nxt
         w += d
-        import scipy.signal  # here: 0.4-1.4 s to import, and only this SISO path needs it
-
-        return np.asarray(scipy.signal.lfilter([1.0], b, w), dtype=np.float64)
+        return all_pole(b, w)
 
     @cached_property
     def _characteristic(self) -> tuple[Array, Array]:

@@ -9,8 +9,7 @@ import numpy as np
 
 from ..experiment import Experiment
 from ..loop import IdOutcome, Solution, Status
-from .spec import RunSpec
-from .store import Row
+from .spec import Row, RunSpec
 
 # per-trial keys the identification / certificate may add (issue 8); copied into the run's row
 # (from the last learning update, like spectral_radius / sigma_max) when the trial rows have them

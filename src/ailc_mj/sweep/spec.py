@@ -56,6 +56,7 @@ MAX_RUNS = 1_000_000
 RANDOM_KINDS = ("uniform", "loguniform")
 
 Value = float | int | str | bool
+Row = dict[str, Any]  # a row of the runs or trials table: column name -> plain value
 
 
 class SweepSpecError(ConfigError):

@@ -39,10 +39,10 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from ..io import OutputDir, OutputDirError, atomic_path
+from .spec import Row
 
 MARKER = "ailc_mj sweep"
 MANIFEST = "sweep.json"
-Row = dict[str, Any]
 _PART = re.compile(r"^(runs|trials)-(\d{6,})\.parquet$")
 
 

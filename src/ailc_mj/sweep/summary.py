@@ -17,13 +17,11 @@ from typing import Any
 import numpy as np
 
 from ..loop import IdOutcome, Status
-from .spec import SweepSpec
+from .spec import Row, SweepSpec
 
 METRICS = ("rms_final", "rms_ratio", "rms_peak_ratio", "trials_to_converge", "sigma_max")
 ID_METRICS = ("id_error", "id_z")  # over runs that identify only
 MODE_AXIS = "controller.mode"
-
-Row = dict[str, Any]
 
 
 def mode_of(row: Row) -> str:

@@ -26,14 +26,13 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from ..config import ConfigError, ExperimentConfig, initial_input_path, resolve_model_path
 
 if TYPE_CHECKING:
-    from .spec import RunSpec
+    from .spec import Row, RunSpec
 
-Row = dict[str, Any]
 _REFERS_TO_FILES = re.compile(rb"""\bfile\s*=""")
 
 
