@@ -48,6 +48,10 @@ the run's status message: nothing is printed on stderr and no ``MUJOCO_LOG.TXT``
 
 from __future__ import annotations
 
+import copy
+import re
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -65,6 +69,41 @@ from .mujoco_rollout import RolloutPieces, rollout_periods
 from .mujoco_scene import BodyPoses, Scene, body_poses_of, scene_of
 from .mujoco_setup import INTEGRATORS, MujocoSetup
 from .warnings import BAD_WARNINGS, captured_warnings
+
+_REFERS_TO_FILES = re.compile(rb"""\bfile\s*=""")  # includes, meshes, textures: other files
+_PARSED: OrderedDict[tuple[str, bytes], mujoco.MjModel] = OrderedDict()
+_PARSED_LOCK = threading.Lock()  # a Dask worker may run tasks in threads
+PARSED_MODELS = 8
+"""How many parsed MJCF files a process keeps (each is copied for every plant built from it)."""
+
+
+def load_mjcf(path: Path) -> mujoco.MjModel:
+    """The compiled model of the MJCF file ``path``: a fresh ``MjModel`` the caller may change.
+
+    A sweep builds one plant per run from the same file: parsing it costs ~0.5-0.8 ms, a copy
+    of the compiled model ~0.16 ms (the slider, measured). So a file is parsed once per process
+    and copied for each plant (``mj_copyModel``: the same model, bit for bit), keyed by its
+    resolved path and its whole text, so an edited file is parsed again. A file that names
+    other files (``file=``: includes, meshes) is parsed every time, since they may change alone.
+    """
+    try:
+        data = path.read_bytes()
+    except OSError:  # unreadable: MuJoCo's own error names the problem, as before
+        return mujoco.MjModel.from_xml_path(str(path))
+    if _REFERS_TO_FILES.search(data):
+        return mujoco.MjModel.from_xml_path(str(path))
+    key = (str(path.resolve()), data)
+    with _PARSED_LOCK:
+        hit = _PARSED.get(key)
+        if hit is not None:
+            _PARSED.move_to_end(key)
+    if hit is None:
+        hit = mujoco.MjModel.from_xml_path(str(path))  # ValueError: the caller names the file
+        with _PARSED_LOCK:
+            _PARSED[key] = hit
+            if len(_PARSED) > PARSED_MODELS:
+                _PARSED.popitem(last=False)
+    return copy.copy(hit)
 
 
 class MujocoPlant(MujocoSetup, RolloutPieces):
@@ -117,7 +156,7 @@ class MujocoPlant(MujocoSetup, RolloutPieces):
         if not path.is_file():
             raise PlantConfigError(f"MJCF file {str(path)!r} does not exist; check plant.model")
         try:
-            model = mujoco.MjModel.from_xml_path(str(path))
+            model = load_mjcf(path)
         except ValueError as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "parse error"
             raise PlantConfigError(f"cannot load MJCF {str(path)!r}: {first}") from None
@@ -299,4 +338,4 @@ class MujocoPlant(MujocoSetup, RolloutPieces):
         return np.concatenate([self.qpos_at(x0)[None], q])
 
 
-__all__ = ["INTEGRATORS", "MujocoPlant", "PlantConfigError"]
+__all__ = ["INTEGRATORS", "MujocoPlant", "PlantConfigError", "load_mjcf"]
