@@ -293,15 +293,10 @@ def test_a_killed_worker_ends_the_sweep_in_one_line_and_it_resumes(tmp_path: Pat
         go.write_text("")
     rc, err = _finish(proc)
     assert rc == 1
-    # ailc-mj says one line and no traceback of its own. Rarely (about 1 in 50 runs on a loaded
-    # machine) another process of the dying pool prints a short traceback whose only frame is
-    # `File "<string>", line N, in <module>` (BrokenPipeError / EOFError) before it: not
-    # ailc_mj code, and its source is not found yet (README, "Run directories"); it is allowed
-    # here, anything from ailc_mj is not.
-    lines = err.splitlines()
-    foreign = lines[:-1]
-    assert all(ln.startswith(("Traceback", '  File "<string>"', "BrokenPipeError", "EOFError")) for ln in foreign), err
-    err = lines[-1] + "\n"
+    # One line. A one-frame `File "<string>", line 36` BrokenPipeError once came before it, from
+    # pyGLFW's version-check child of `import mujoco` in a starting worker: the workers import
+    # MuJoCo without OpenGL now (ailc_mj.sweep.executors.NO_GL_ENV), and nothing else may print.
+    assert err.count("\n") == 1, err
     assert err.startswith("ailc-mj: error: a worker process died (killed, or out of memory)")
     assert "continue with --resume" in err
     assert not _leftovers(out) and _ended(workers)

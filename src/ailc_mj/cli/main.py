@@ -17,6 +17,7 @@ uninterrupted run would.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -171,6 +172,9 @@ def _interrupted(exc: BaseException | None) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     previous = signals.install()
+    # ailc-mj never renders with MuJoCo: no OpenGL backend for its import (and its workers'),
+    # unless the user chose one (ailc_mj.sweep.executors.NO_GL_ENV says why)
+    os.environ.setdefault("MUJOCO_GL", "disable")
     args = None
     try:
         try:

@@ -9,7 +9,9 @@ memory) ends the sweep with :class:`SweepWorkerError`.
 
 Worker processes run BLAS single-threaded (``OPENBLAS_NUM_THREADS=1`` and friends, the Dask
 nanny's default too): a pool already uses every core, and multi-threaded BLAS on the tiny
-matrices of the identification made each run several times slower on two cores.
+matrices of the identification made each run several times slower on two cores. They import
+MuJoCo without an OpenGL backend (``MUJOCO_GL=disable``, :data:`NO_GL_ENV`). Either is kept
+where the user set it.
 """
 
 from __future__ import annotations
@@ -25,6 +27,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+NO_GL_ENV = {"MUJOCO_GL": "disable"}
+"""No OpenGL backend for ``import mujoco`` (ailc_mj never renders with MuJoCo; the recording
+draws the scene in rerun). With one, the import loads pyGLFW, which starts a Python subprocess
+per GLFW library candidate to read its version: ~45 ms per process, and a signal that reaches
+that child (Ctrl-C to the process group) made it print a one-frame ``File "<string>", line 36``
+BrokenPipeError / EOFError traceback into the sweep's stderr (tests/test_kill.py)."""
+WORKER_ENV = {**SINGLE_THREAD_ENV, **NO_GL_ENV}
+"""Set (where not set already) for the processes a pool or a local Dask cluster starts."""
 _PR_SET_PDEATHSIG = 1
 
 
@@ -72,16 +82,31 @@ def _terminate(pool: concurrent.futures.ProcessPoolExecutor) -> None:
 
 
 @contextmanager
+def worker_env() -> Iterator[None]:
+    """``os.environ`` with :data:`WORKER_ENV` where a key is not set, for processes started in
+    the block (children inherit it when they start); restored after."""
+    saved = {k: os.environ.get(k) for k in WORKER_ENV}
+    for k, v in WORKER_ENV.items():
+        os.environ.setdefault(k, v)
+    try:
+        yield
+    finally:
+        for key, old in saved.items():
+            if old is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = old
+
+
+@contextmanager
 def local_pool(workers: int) -> Iterator[concurrent.futures.Executor]:
-    """A process pool of ``workers`` fresh (spawned) processes with single-threaded BLAS.
+    """A process pool of ``workers`` fresh (spawned) processes with single-threaded BLAS and
+    no OpenGL for MuJoCo (:data:`WORKER_ENV`).
 
     The workers end with this process (:func:`ailc_mj.signals.worker_init`); on an
     exception leaving the block (an interrupt included) they are terminated, not awaited.
     """
-    saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
-    for k, v in SINGLE_THREAD_ENV.items():
-        os.environ.setdefault(k, v)
-    try:
+    with worker_env():
         ctx = multiprocessing.get_context("spawn")
         pool = concurrent.futures.ProcessPoolExecutor(
             max_workers=workers, mp_context=ctx, initializer=worker_init, initargs=(os.getpid(),)
@@ -92,12 +117,6 @@ def local_pool(workers: int) -> Iterator[concurrent.futures.Executor]:
             _terminate(pool)
             raise
         pool.shutdown(wait=True)
-    finally:
-        for key, old in saved.items():
-            if old is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = old
 
 
 @contextmanager
@@ -109,6 +128,7 @@ def dask_executor(address: str, workers: int) -> Iterator[concurrent.futures.Exe
         raise ValueError("--dask needs dask[distributed]: pip install 'ailc_mj[sweep]'") from None
     if address == "local":
         with (
+            worker_env(),
             LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
             Client(cluster) as client,
         ):
@@ -118,4 +138,13 @@ def dask_executor(address: str, workers: int) -> Iterator[concurrent.futures.Exe
             yield client.get_executor(pure=False)
 
 
-__all__ = ["SINGLE_THREAD_ENV", "SweepWorkerError", "dask_executor", "local_pool", "worker_init"]
+__all__ = [
+    "NO_GL_ENV",
+    "SINGLE_THREAD_ENV",
+    "WORKER_ENV",
+    "SweepWorkerError",
+    "dask_executor",
+    "local_pool",
+    "worker_env",
+    "worker_init",
+]
