@@ -61,6 +61,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..sweep import load_spec
 
     spec = load_spec(args.spec)  # before the sweep machinery loads: a bad spec answers at once
+    import importlib.util
+
+    if importlib.util.find_spec("pyarrow") is None:  # the tables' format; imported later, when a table is made
+        raise UsageError("ailc-mj sweep needs pyarrow: pip install 'ailc_mj[sweep]'")
     try:
         from ..sweep.executors import SweepWorkerError
         from ..sweep.runner import check_pool, run_sweep

@@ -136,8 +136,11 @@ def run_sweep(
 
 
 def _preload_finish() -> None:
-    """Import what the finish needs (the recording: rerun) while the workers run."""
+    """Import what storing the chunks needs (pyarrow) and what the finish needs (the recording:
+    rerun) while the workers start and run."""
     try:
+        import pyarrow.parquet  # noqa: F401
+
         from ..recording import record_sweep  # noqa: F401
         from . import finish, summary  # noqa: F401
     except Exception:  # pragma: no cover - the finish reports it where it is needed

@@ -32,14 +32,17 @@ import os
 import re
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
-
-import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.parquet as pq
+from typing import TYPE_CHECKING, Any
 
 from ..io import OutputDir, OutputDirError, atomic_path
 from .spec import Row
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+# pyarrow (~0.12 s to import) is imported where a table is made or read, not with the module:
+# the sweep's main process opens its directory and starts its workers before it needs it (the
+# runner preloads it while they start).
 
 MARKER = "ailc_mj sweep"
 MANIFEST = "sweep.json"
@@ -51,11 +54,15 @@ class SweepDirError(OutputDirError):
 
 
 def _table(rows: list[Row]) -> pa.Table:
+    import pyarrow as pa
+
     return pa.Table.from_pylist([{k: (math.nan if v is None else v) for k, v in r.items()} for r in rows])
 
 
 def write_table(path: Path, rows: list[Row]) -> None:
     """Write ``rows`` (one dict per row) as a Parquet file, atomically."""
+    import pyarrow.parquet as pq
+
     table = _table(rows)
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
@@ -67,6 +74,8 @@ def _same(a: Any, b: Any) -> bool:
 
 def _read(f: Path, read: Any) -> Any:
     """``read(f)`` (a Parquet reader); a part that is not readable Parquet is one line naming it."""
+    import pyarrow as pa
+
     try:
         return read(f)
     except (OSError, pa.ArrowException) as exc:
@@ -134,6 +143,8 @@ class SweepStore:
 
     def _check_resume(self, spec: dict[str, Any]) -> None:
         """Refuse (read-only) a sweep directory that ``spec`` cannot continue."""
+        import pyarrow.parquet as pq
+
         manifest = self.out / MANIFEST
         try:
             old = json.loads(manifest.read_text())
@@ -174,6 +185,8 @@ class SweepStore:
 
     def _owners(self) -> tuple[dict[int, str], dict[str, pa.Table]]:
         """Which runs part owns each run (the first by name), and the runs parts' tables."""
+        import pyarrow.parquet as pq
+
         owners: dict[int, str] = {}
         tables: dict[str, pa.Table] = {}
         first_rows: dict[int, Row] = {}
@@ -214,6 +227,10 @@ class SweepStore:
             self.dir.commit()
 
     def _gather(self) -> tuple[pa.Table | None, pa.Table | None]:
+        import pyarrow as pa
+        import pyarrow.compute as pc
+        import pyarrow.parquet as pq
+
         owners, run_tables = self._owners()
         run_parts = []
         for tag, t in run_tables.items():
@@ -240,6 +257,8 @@ class SweepStore:
 
     def finalize(self) -> tuple[pa.Table | None, pa.Table | None]:
         """Rebuild ``runs.parquet`` and ``trials.parquet`` from the parts; returns both tables."""
+        import pyarrow.parquet as pq
+
         runs, trials = self._gather()
         for name, table in (("runs.parquet", runs), ("trials.parquet", trials)):
             if table is not None:
@@ -250,6 +269,8 @@ class SweepStore:
 
 def read_tables(out: str | Path) -> tuple[pa.Table, pa.Table]:
     """``runs.parquet`` and ``trials.parquet`` of a finished sweep directory."""
+    import pyarrow.parquet as pq
+
     out = Path(out)
     for name in ("runs.parquet", "trials.parquet"):
         if not (out / name).is_file():
