@@ -35,7 +35,7 @@ _WHERE = {
     "identify": "output_error",
     "IdStatus": "status",
 }
-__getattr__ = lazy(__name__, _WHERE, globals())
+__getattr__, __dir__ = lazy(__name__, _WHERE, globals())
 
 __all__ = [
     "IdStatus",

@@ -65,7 +65,7 @@ _WHERE = {
 }
 
 
-__getattr__ = lazy(__name__, _WHERE, globals())
+__getattr__, __dir__ = lazy(__name__, _WHERE, globals())
 
 __all__ = [
     "OutputDir",

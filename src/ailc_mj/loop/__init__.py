@@ -51,7 +51,7 @@ _WHERE = {
     "RunStepper": "stepper",
     "trial_rng": "stepper",
 }
-__getattr__ = lazy(__name__, _WHERE, globals())
+__getattr__, __dir__ = lazy(__name__, _WHERE, globals())
 
 __all__ = [
     "DeferredStart",

@@ -41,7 +41,7 @@ _WHERE = {
     "Kinematics": "scene",
     "record_sweep": "sweep",
 }
-__getattr__ = lazy(__name__, _WHERE, globals())
+__getattr__, __dir__ = lazy(__name__, _WHERE, globals())
 
 __all__ = [
     "APPLICATION_ID",
