@@ -57,6 +57,18 @@ def _finish(proc: subprocess.Popen[str], timeout: float = 120) -> tuple[int, str
     return proc.returncode, err
 
 
+def _ppid(pid: int) -> int:
+    return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+
+
+def _pool_workers(pid: int, descendants: set[int]) -> list[int]:
+    """The pool's workers among ``descendants`` of the sweep ``pid``: forked by its fork server
+    (a child of ``pid`` running multiprocessing.forkserver), or spawned (``spawn_main``)."""
+    cmd = {p: Path(f"/proc/{p}/cmdline").read_bytes() for p in descendants}
+    servers = {p for p in descendants if b"multiprocessing.forkserver" in cmd[p] and _ppid(p) == pid}
+    return sorted(p for p in descendants if b"spawn_main" in cmd[p] or _ppid(p) in servers)
+
+
 def _leftovers(d: Path) -> list[Path]:
     return [p for p in d.rglob("*") if is_temp(p.name) or p.name in (LOCK, STAGING)]
 
@@ -264,7 +276,7 @@ def test_no_worker_outlives_a_sigkilled_sweep(tmp_path: Path) -> None:
     try:
         _wait_for(proc, "paused after chunk 1")
         family = _children(proc.pid)
-        assert len(family) >= 2  # the pool's workers (and multiprocessing's resource tracker)
+        assert len(family) >= 3  # the pool's workers, its fork server (and multiprocessing's resource tracker)
         os.kill(proc.pid, signal.SIGKILL)  # the main process only
         proc.wait()
         time.sleep(3.0)
@@ -285,7 +297,7 @@ def test_a_killed_worker_ends_the_sweep_in_one_line_and_it_resumes(tmp_path: Pat
     try:
         _wait_for(proc, "paused after chunk 1")
         workers = _children(proc.pid)
-        pool = [p for p in workers if b"spawn_main" in Path(f"/proc/{p}/cmdline").read_bytes()]
+        pool = _pool_workers(proc.pid, workers)
         assert len(pool) == 2
         os.kill(pool[0], signal.SIGKILL)
         time.sleep(0.5)

@@ -66,7 +66,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if importlib.util.find_spec("pyarrow") is None:  # the tables' format; imported later, when a table is made
         raise UsageError("ailc-mj sweep needs pyarrow: pip install 'ailc_mj[sweep]'")
     try:
-        from ..sweep.executors import SweepWorkerError
+        from ..sweep.executors import SweepWorkerError, stop_fork_server
         from ..sweep.runner import check_pool, run_sweep
         from ..sweep.store import SweepStore
     except ImportError as exc:
@@ -107,6 +107,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise
     finally:
         store.close()
+        stop_fork_server()  # its workers are done: the command ends with nothing left behind
     print(
         f"{report.runs} runs in {report.seconds:.1f} s ({report.runs_per_second:.2f} runs/s, {report.executor}, "
         f"{report.workers or 'its'} workers); {report.skipped} already done"

@@ -1,9 +1,10 @@
 """Where a sweep's tasks run: a local process pool of fresh processes, or a Dask cluster.
 
 Worker lifetime: pool workers ignore SIGINT (a terminal sends it to the whole process group:
-the parent decides what to do), and ask the kernel to SIGKILL them when their parent dies
-(Linux ``PR_SET_PDEATHSIG``; a thread polling the parent's pid elsewhere), so that not even a
-SIGKILLed parent leaves workers behind. When the sweep is interrupted or fails, the pool's
+the parent decides what to do), and end when the sweep's process does: a thread in each waits
+for it (a pidfd on Linux, polling elsewhere), and on Linux the kernel SIGKILLs a worker whose
+own parent (the fork server) exits (``PR_SET_PDEATHSIG``), so that not even a SIGKILLed
+sweep leaves workers behind. When the sweep is interrupted or fails, the pool's
 workers are terminated at once rather than waited for. A worker that dies (killed, out of
 memory) ends the sweep with :class:`SweepWorkerError`.
 
@@ -18,7 +19,9 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import multiprocessing.forkserver
 import os
+import select
 import signal
 import sys
 import threading
@@ -43,7 +46,12 @@ class SweepWorkerError(RuntimeError):
 
 
 def worker_init(parent: int) -> None:
-    """Initializer of a pool worker whose parent process is ``parent``."""
+    """Initializer of a pool worker of the process ``parent`` (the sweep's): it ends with it.
+
+    Its own parent is ``parent`` (spawned) or the fork server (forked, which lives while any
+    worker does): a thread waits for ``parent`` to end and ends the worker then, and on Linux
+    the kernel also SIGKILLs it when its own parent exits.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     # A worker whose parent closed the result pipe (the pool broke: another worker died) ends
@@ -56,15 +64,33 @@ def worker_init(parent: int) -> None:
 
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-    else:  # pragma: no cover - not Linux
-        threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watch").start()
-    if os.getppid() != parent:  # the parent died before the request took effect
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watch").start()
+    if not _alive(parent):  # it died before the watch began
         os._exit(1)
 
 
-def _watch_parent(parent: int, period: float = 0.5) -> None:  # pragma: no cover - not Linux
-    while os.getppid() == parent:
-        time.sleep(period)
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover - another user's process has the pid now
+        return False
+    return True
+
+
+def _watch_parent(parent: int, period: float = 0.2) -> None:
+    """End this process when ``parent`` ends: at once where a pidfd can wait for it (Linux
+    5.3+), else within ``period`` seconds."""
+    try:
+        fd = os.pidfd_open(parent)
+    except (AttributeError, OSError):  # pragma: no cover - not Linux, or an old kernel
+        fd = None
+    if fd is not None:
+        select.select([fd], [], [])  # readable once the process has ended
+    else:  # pragma: no cover
+        while _alive(parent):
+            time.sleep(period)
     os._exit(1)
 
 
@@ -98,18 +124,50 @@ def worker_env() -> Iterator[None]:
                 os.environ[key] = old
 
 
+PRELOAD = ("ailc_mj.sweep.task", "ailc_mj.sweep.metrics", "ailc_mj.experiment", "ailc_mj.loop.drivers")
+"""What a worker imports to run a task (numpy, scipy, MuJoCo and the run machinery: ~0.45 s)."""
+
+
+def _context() -> multiprocessing.context.BaseContext:
+    """Where POSIX has it, the fork server: it imports :data:`PRELOAD` once and each worker is
+    forked from it, ready at once, instead of importing it all again (on 2 cores the second
+    worker's imports took ~0.45 s of the CPU the sweep runs on). Else fresh spawned processes.
+
+    The fork server is one per process, started with the first pool: its environment, and so
+    its workers', is the one :func:`worker_env` gives then.
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():  # pragma: no cover - Windows
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(PRELOAD))
+    return ctx
+
+
+def stop_fork_server() -> None:
+    """Stop this process's fork server if it runs, and wait for it (a command about to exit:
+    then its CPU time and its workers' count among this process's children's, as a spawned
+    pool's did). The next pool starts a new one."""
+    server = getattr(multiprocessing.forkserver, "_forkserver", None)
+    stop = getattr(server, "_stop", None)  # CPython's own (its tests use it)
+    if callable(stop):
+        try:
+            stop()
+        except OSError:  # pragma: no cover - it is gone already
+            pass
+
+
 @contextmanager
 def local_pool(workers: int) -> Iterator[concurrent.futures.Executor]:
-    """A process pool of ``workers`` fresh (spawned) processes with single-threaded BLAS and
-    no OpenGL for MuJoCo (:data:`WORKER_ENV`).
+    """A process pool of ``workers`` processes with single-threaded BLAS and no OpenGL for
+    MuJoCo (:data:`WORKER_ENV`), forked from a fork server that has imported the run
+    machinery (:func:`_context`).
 
-    The workers end with this process (:func:`ailc_mj.signals.worker_init`); on an
-    exception leaving the block (an interrupt included) they are terminated, not awaited.
+    The workers end with this process (:func:`worker_init`); on an exception leaving the
+    block (an interrupt included) they are terminated, not awaited.
     """
     with worker_env():
-        ctx = multiprocessing.get_context("spawn")
         pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=worker_init, initargs=(os.getpid(),)
+            max_workers=workers, mp_context=_context(), initializer=worker_init, initargs=(os.getpid(),)
         )
         try:
             yield pool
@@ -140,11 +198,13 @@ def dask_executor(address: str, workers: int) -> Iterator[concurrent.futures.Exe
 
 __all__ = [
     "NO_GL_ENV",
+    "PRELOAD",
     "SINGLE_THREAD_ENV",
     "WORKER_ENV",
     "SweepWorkerError",
     "dask_executor",
     "local_pool",
+    "stop_fork_server",
     "worker_env",
     "worker_init",
 ]
