@@ -1,4 +1,5 @@
-"""Where a sweep's tasks run: a local process pool of fresh processes, or a Dask cluster.
+"""Where a sweep's tasks run: a local process pool (workers forked from a fork server that has the run
+machinery imported), or a Dask cluster.
 
 Worker lifetime: pool workers ignore SIGINT (a terminal sends it to the whole process group:
 the parent decides what to do), and end when the sweep's process does: a thread in each waits
