@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -35,6 +36,15 @@ def resolve_model_path(config: ExperimentConfig) -> Path:
     return packaged_model(p.name) or candidates[0]
 
 
+_NAMES_FILES = re.compile(rb"""\bfile\s*=""")
+
+
+def mjcf_names_other_files(text: bytes) -> bool:
+    """Whether an MJCF's text names other files (``file=``: includes, meshes, textures), which
+    its text alone does not carry and which may change without it."""
+    return _NAMES_FILES.search(text) is not None
+
+
 def initial_input_path(config: ExperimentConfig) -> Path | None:
     """Where ``controller.initial_input`` is read from: as given, else beside the config file."""
     name = config.controller.initial_input
@@ -46,4 +56,4 @@ def initial_input_path(config: ExperimentConfig) -> Path | None:
     return p
 
 
-__all__ = ["initial_input_path", "packaged_model", "resolve_model_path"]
+__all__ = ["initial_input_path", "mjcf_names_other_files", "packaged_model", "resolve_model_path"]

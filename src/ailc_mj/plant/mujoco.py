@@ -49,7 +49,6 @@ the run's status message: nothing is printed on stderr and no ``MUJOCO_LOG.TXT``
 from __future__ import annotations
 
 import copy
-import re
 import threading
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -61,6 +60,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._types import Array
+from ..config.paths import mjcf_names_other_files
 from .base import Measurement, Plant, PlantConfigError
 from .mujoco_batch import MujocoPlantBatch
 from .mujoco_checks import can_collide, nonlinear_features
@@ -70,7 +70,6 @@ from .mujoco_scene import BodyPoses, Scene, body_poses_of, scene_of
 from .mujoco_setup import INTEGRATORS, MujocoSetup
 from .warnings import BAD_WARNINGS, captured_warnings
 
-_REFERS_TO_FILES = re.compile(rb"""\bfile\s*=""")  # includes, meshes, textures: other files
 _PARSED: OrderedDict[tuple[str, bytes], mujoco.MjModel] = OrderedDict()
 _PARSED_LOCK = threading.Lock()  # a Dask worker may run tasks in threads
 PARSED_MODELS = 8
@@ -90,7 +89,7 @@ def load_mjcf(path: Path) -> mujoco.MjModel:
         data = path.read_bytes()
     except OSError:  # unreadable: MuJoCo's own error names the problem, as before
         return mujoco.MjModel.from_xml_path(str(path))
-    if _REFERS_TO_FILES.search(data):
+    if mjcf_names_other_files(data):
         return mujoco.MjModel.from_xml_path(str(path))
     key = (str(path.resolve()), data)
     with _PARSED_LOCK:

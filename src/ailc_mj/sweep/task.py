@@ -21,7 +21,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
-import re
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -29,11 +28,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..config import ConfigError, ExperimentConfig, initial_input_path, resolve_model_path
+from ..config.paths import mjcf_names_other_files
 
 if TYPE_CHECKING:
     from .spec import Row, RunSpec
-
-_REFERS_TO_FILES = re.compile(rb"""\bfile\s*=""")
 
 
 @dataclass(frozen=True)
@@ -80,7 +78,7 @@ class FileShipper:
             shipped = None
             if path.is_file():
                 data = path.read_bytes()
-                if not (mjcf and _REFERS_TO_FILES.search(data)):  # its assets would not follow it
+                if not (mjcf and mjcf_names_other_files(data)):  # its assets would not follow it
                     shipped = (hashlib.sha256(data).hexdigest(), ShippedFile(path.name, data))
             self._by_path[key] = shipped
         return self._by_path[key]
