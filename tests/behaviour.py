@@ -15,13 +15,20 @@ Made before the layout of issue 10 moved any file, and compared after every step
   Q-filter's paddings and placements; every law without it, identifying from all trials with an
   estimated initial state), plus the sweep's ``summary.md`` numbers (provenance removed).
 
-Every number is compared exactly: the code is deterministic (seeded per trial, BLAS run
-single-threaded in the sweep's workers and cut into single-threaded chunks elsewhere), so a
-refactoring that changes no computation changes no bit. Floats are kept as ``repr`` in JSON
-(exact round trip); NaN as ``NaN``.
+Every number is compared exactly on the numerics the fixtures were written with
+(``fixtures/numerics.json``; ``numerics.py`` says what that holds and how other machines
+compare): the code is deterministic (seeded per trial, BLAS run single-threaded in the
+sweep's workers and cut into single-threaded chunks elsewhere), so a refactoring that changes
+no computation changes no bit. Floats are kept as ``repr`` in JSON (exact round trip); NaN as
+``NaN``.
 
-    python tests/behaviour.py --write      # regenerate the fixtures from the current code
+    python tests/behaviour.py --write      # regenerate the fixtures (and numerics.json) from the current code
     python tests/behaviour.py --write-old  # the directories to resume (see write_old)
+
+Every fixture set (these, ``--write-old``'s and ``fixtures/sweep_tiny_before.json``) must be
+written on the same numerics. Session 5 wrote them all on its machine with the code they
+stand for, each from a git worktree of its commit: ``--write`` at 2f75a57 (before the move),
+``--write-old`` at 5650bde, the sweep tables at e63f62a; today's code gave the same bits.
 """
 
 from __future__ import annotations
@@ -260,6 +267,10 @@ def main(argv: list[str]) -> int:
         for name in NAMES:
             fixture_path(name).write_text(current(name))
             print(f"wrote {fixture_path(name).relative_to(ROOT)}")
+        import numerics
+
+        numerics.REFERENCE.write_text(json.dumps(numerics.fingerprint(), indent=1) + "\n")
+        print(f"wrote {numerics.REFERENCE.relative_to(ROOT)} (write the other fixture sets on this machine too)")
         return 0
     if argv == ["--write-old"]:
         with tempfile.TemporaryDirectory(prefix="ailc_mj_behaviour_") as tmp:

@@ -2,8 +2,11 @@
 task carrying its model (MJCF text, resolved config) so a worker needs only the package.
 
 The "before" tables (``fixtures/sweep_tiny_before.json``) were written by ``run_sweep`` of
-:data:`test_sweep.TINY` at commit e63f62a (tasks = the spec + run ids, each worker expanding
-the spec itself), before the tasks carried resolved configs and files. A change that moves
+:data:`test_sweep.TINY` with the code of commit e63f62a (tasks = the spec + run ids, each
+worker expanding the spec itself), before the tasks carried resolved configs and files, on the
+numerics of ``fixtures/numerics.json`` (written again there in session 5: the earlier
+machine's copy is ``fixtures/other_numerics/``). On those numerics they are compared exactly;
+elsewhere within ``numerics.RTOL``/``ATOL`` (``tests/numerics.py``). A change that moves
 results on purpose (a new identification) regenerates the file the same way: run
 ``run_sweep(from_dict(TINY), out, workers=2, chunk_size=3)`` and dump both tables'
 ``to_pydict()`` under "runs" and "trials".
@@ -14,10 +17,13 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+import numerics
 
 pa = pytest.importorskip("pyarrow")
 
@@ -32,6 +38,7 @@ BEFORE = Path(__file__).parent / "fixtures" / "sweep_tiny_before.json"
 
 
 def _assert_same_columns(got: dict, want: dict, what: str) -> None:
+    """Exactly: the same code on the same numerics (both computed here)."""
     assert list(got) == list(want), what
     for name, x in want.items():
         y = got[name]
@@ -50,8 +57,18 @@ def test_sweep_tables_equal_the_tables_from_before_the_task_rework(
     assert before["spec"] == json.loads(json.dumps(TINY))  # the fixture is of this spec
     run_sweep(from_dict(TINY), tmp_path / "s", workers=workers, chunk_size=chunk_size, progress=False)
     runs, trials = SweepStore(tmp_path / "s").finalize()
-    _assert_same_columns(runs.to_pydict(), before["runs"], "runs")
-    _assert_same_columns(trials.to_pydict(), before["trials"], "trials")
+    if numerics.exact_here():
+        _assert_same_columns(runs.to_pydict(), before["runs"], "runs")
+        _assert_same_columns(trials.to_pydict(), before["trials"], "trials")
+        return
+    warnings.warn(f"compared within tolerance, not bit for bit: {numerics.mismatch()}", stacklevel=1)
+    for what, table in (("runs", runs), ("trials", trials)):
+        found = numerics.differences(_rows(before[what]), table.to_pylist())
+        assert not found, f"{what} differ from before beyond the tolerance:\n" + "\n".join(found)
+
+
+def _rows(columns: dict[str, list]) -> list[dict]:
+    return [dict(zip(columns, values, strict=True)) for values in zip(*columns.values(), strict=True)]
 
 
 def test_a_task_runs_without_the_model_file_it_was_built_from(tmp_path: Path) -> None:
