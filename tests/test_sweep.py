@@ -15,8 +15,10 @@ import sys
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
+import scipy
 
 pa = pytest.importorskip("pyarrow")
 
@@ -415,6 +417,8 @@ def test_summary_is_per_mode_and_per_status_never_pooled() -> None:
     )
     md = summary_markdown(spec, rows, command=["ailc-mj", "sweep", "mixed.toml", "--out", "o"])
     assert "made by `ailc-mj sweep mixed.toml --out o` with ailc_mj" in md
+    # the versions its last bits depend on
+    assert f"numpy {np.__version__}, scipy {scipy.__version__}, mujoco {mujoco.__version__}" in md
     assert "39.13" not in md and "0.99" in md and "77.3" in md
     by_status = md[md.index("## By mode and run status") : md.index("## Identification")]
     assert "| ailc | max_iterations | 4 |" in by_status and "| ilc | diverged | 4 |" in by_status

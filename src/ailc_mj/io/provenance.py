@@ -1,4 +1,5 @@
-"""Where a result file came from: the command, the package version and its git commit.
+"""Where a result file came from: the command, the package version and its git commit, and the
+versions of the numerical libraries (a result's last bits depend on them and on the CPU).
 
 Written into ``report.md`` (``ailc-mj reproduce``) and a sweep's ``summary.md`` so that a
 committed result names what made it. The commit is read with ``git`` from the package's own
@@ -45,15 +46,33 @@ def git_commit() -> str | None:
     return head.stdout.strip() + (" with modified source" if modified else "")
 
 
+# The libraries whose arithmetic a result's last bits depend on (the CPU is the other part:
+# tests/numerics.py). Read from the installed metadata: nothing is imported.
+NUMERICS = ("numpy", "scipy", "mujoco")
+
+
+def numerics_versions() -> str:
+    """``numpy X, scipy Y, mujoco Z`` as installed (``?`` for one that is not)."""
+    out = []
+    for name in NUMERICS:
+        try:
+            out.append(f"{name} {importlib.metadata.version(name)}")
+        except importlib.metadata.PackageNotFoundError:  # pragma: no cover - a dependency
+            out.append(f"{name} ?")
+    return ", ".join(out)
+
+
 def describe(command: Sequence[str] | str | None) -> str:
-    """``made by `CMD` with ailc_mj VERSION at commit C``; without a command, says it was the Python API."""
+    """``made by `CMD` with ailc_mj VERSION (numpy X, scipy Y, mujoco Z) at commit C``; without a
+    command, says it was the Python API."""
     if command is None:
         what = "made through the Python API (no command line recorded)"
     else:
         cmd = command if isinstance(command, str) else shlex.join(list(command))
         what = f"made by `{cmd}`"
     commit = git_commit()
-    return f"{what} with ailc_mj {package_version()}" + (f" at commit {commit}" if commit else "")
+    versions = f"with ailc_mj {package_version()} ({numerics_versions()})"
+    return f"{what} {versions}" + (f" at commit {commit}" if commit else "")
 
 
-__all__ = ["describe", "git_commit", "package_version"]
+__all__ = ["describe", "git_commit", "numerics_versions", "package_version"]
