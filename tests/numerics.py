@@ -36,7 +36,7 @@ REFERENCE = FIXTURES / "numerics.json"
 
 # Measured between the two machines (fixtures/other_numerics against this set): floats moved by
 # at most 5.5e-6 relative (id_z and id_error of noisy identifications: an estimate that moved
-# by ~1e-8 relative of its value, against a truth it is ~1e-6 from) or by at most 8e-12
+# by ~1e-8 relative of its value, against a truth it is ~1e-6 from) or by at most 3e-11
 # absolute (errors and standard errors at the rounding level of a noise-free fit).
 RTOL = 1e-5
 ATOL = 1e-9
