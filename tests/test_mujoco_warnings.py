@@ -117,3 +117,72 @@ def test_a_run_whose_plant_fails_prints_nothing_of_mujoco(tmp_path: Path) -> Non
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "plant_failed"
     assert summary["message"].startswith("trial 1: the MuJoCo simulation diverged (mjWARN_BADCTRL: MuJoCo says: Nan")
+
+
+# --- the compiler's warnings on an MJCF that still compiles ---------------------------------------
+SERVO = ROOT / "src" / "ailc_mj" / "_models" / "two_mass_servo.xml"
+
+
+def _warning_servo(d: Path) -> Path:
+    """The bundled servo with an armature on its shaft tendon, which MuJoCo (4.2) compiles with a
+    warning ("armature on a tendon spanning multiple kinematic branches ..."); skips where this
+    MuJoCo does not warn about it."""
+    text = SERVO.read_text().replace(
+        '<fixed name="shaft" stiffness="3"', '<fixed name="shaft" armature="0.001" stiffness="3"'
+    )
+    assert 'armature="0.001"' in text
+    path = d / "servo_armature.xml"
+    path.write_text(text)
+    with captured_warnings() as texts:
+        mujoco.MjModel.from_xml_path(str(path))
+    if not texts:
+        pytest.skip(f"MuJoCo {mujoco.__version__} compiles a tendon armature without a warning")
+    return path
+
+
+def test_a_compile_warning_is_one_python_warning_and_writes_no_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: Any
+) -> None:
+    from ailc_mj.plant import MujocoCompileWarning, plant_and_family
+
+    path = _warning_servo(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    capfd.readouterr()
+    unknowns = [{"element": "tendon:shaft", "attribute": "stiffness", "bounds": [0.1, 30.0], "initial": 1.0}]
+    with pytest.warns(MujocoCompileWarning) as got:
+        loaded = plant_and_family(path, dt=0.01, actuators=["torque"], sensors=["load_angle"], unknowns=unknowns)
+    texts = [str(w.message) for w in got if w.category is MujocoCompileWarning]
+    assert texts and all("\n" not in t and t.startswith(f"MuJoCo compiling {str(path)!r}: ") for t in texts)
+    assert "armature" in texts[0] and "line" in texts[0]
+    assert loaded.plant.compile_warnings == tuple(dict.fromkeys(texts))  # type: ignore[attr-defined]
+    assert capfd.readouterr() == ("", "")  # MuJoCo printed nothing itself
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def _cli(tmp_path: Path, *argv: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    return subprocess.run(
+        [sys.executable, "-m", "ailc_mj", *argv], capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
+    )
+
+
+@pytest.mark.slow
+def test_the_command_line_says_a_compile_warning_in_one_line_once(tmp_path: Path) -> None:
+    """``ailc-mj run`` and a 2-worker ``ailc-mj sweep`` of that MJCF: one ``ailc-mj: warning:``
+    line each (not one per worker), exit 0, no MUJOCO_LOG.TXT."""
+    path = _warning_servo(tmp_path)
+    (tmp_path / "exp.toml").write_text(
+        f'preset = "two-mass-servo"\n[plant]\nmodel = "{path.name}"\n[trial]\niterations = 1\n'
+    )
+    proc = _cli(tmp_path, "run", "--config", "exp.toml", "--out", "out", "--no-record", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"ailc-mj: warning: MuJoCo compiling {str(path)!r}: "), proc.stderr
+    spec = 'name = "w"\nbase = "two-mass-servo"\nrepetitions = 4\n[set]\n'
+    spec += f'"plant.model" = "{path.name}"\n"trial.iterations" = 1\n'
+    (tmp_path / "w.toml").write_text(spec)
+    proc = _cli(tmp_path, "sweep", "w.toml", "--out", "sw", "--workers", "2", "--chunk-size", "1", "--no-figures")
+    assert proc.returncode == 0, proc.stderr
+    warned = [line for line in proc.stderr.splitlines() if "warning" in line.lower()]
+    assert len(warned) == 1 and warned[0].startswith("ailc-mj: warning: MuJoCo compiling "), proc.stderr
+    assert not list(tmp_path.rglob("MUJOCO_LOG.TXT"))

@@ -20,6 +20,7 @@ import argparse
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 
 from ..config import ConfigError
@@ -28,9 +29,10 @@ from .commands import cmd_plot, cmd_presets, cmd_reproduce, cmd_sweep
 from .errors import EXIT_HELP, EXIT_USAGE, CommandError, UsageError
 from .run import cmd_run
 
+_PYTHON_SHOWWARNING = warnings.showwarning
 TYPE_CHECKING = False  # typing itself is not imported: the start-up path stays light
 if TYPE_CHECKING:
-    from typing import NoReturn
+    from typing import NoReturn, TextIO
 
 # Only the parser, the config and the signal handling are imported here: ``--help``,
 # ``presets`` and every error in the arguments or the config answer before numpy, scipy or
@@ -170,8 +172,25 @@ def _interrupted(exc: BaseException | None) -> int:
     return signals.exit_code(exc) if exc is not None else 128 + (signals.received() or signal.SIGINT)
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """ailc_mj's own warnings (MuJoCo's compiler on an MJCF, ...) as one line, like the errors;
+    any other warning as Python shows it."""
+    if category.__module__.startswith("ailc_mj."):
+        print(f"ailc-mj: warning: {message}", file=sys.stderr if file is None else file)
+    else:
+        _PYTHON_SHOWWARNING(message, category, filename, lineno, file, line)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     previous = signals.install()
+    shown, warnings.showwarning = warnings.showwarning, _show_warning
     # ailc-mj never renders with MuJoCo: no OpenGL backend for its import (and its workers'),
     # unless the user chose one (ailc_mj.sweep.executors.NO_GL_ENV says why)
     os.environ.setdefault("MUJOCO_GL", "disable")
@@ -196,6 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_USAGE
     finally:
         signals.restore(previous)
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

@@ -42,6 +42,7 @@ MuJoCo; ``plant_and_family`` and ``PlantAndFamily`` are loaded (with MuJoCo) on 
 
 from typing import Any
 
+from .._warning import MujocoCompileWarning as MujocoCompileWarning
 from .base import BatchablePlant as BatchablePlant
 from .base import Measurement as Measurement
 from .base import Plant as Plant
@@ -69,6 +70,7 @@ __all__ = [
     "BatchablePlant",
     "LinearPlant",
     "Measurement",
+    "MujocoCompileWarning",
     "Plant",
     "PlantAndFamily",
     "PlantConfigError",

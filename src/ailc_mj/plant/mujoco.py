@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import copy
 import threading
+import warnings
 from collections import OrderedDict
 from collections.abc import Sequence
 from pathlib import Path
@@ -60,6 +61,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._types import Array
+from .._warning import MujocoCompileWarning
 from ..config.paths import mjcf_names_other_files
 from .base import Measurement, Plant, PlantConfigError
 from .mujoco_batch import MujocoPlantBatch
@@ -70,7 +72,7 @@ from .mujoco_scene import BodyPoses, Scene, body_poses_of, scene_of
 from .mujoco_setup import INTEGRATORS, MujocoSetup
 from .warnings import BAD_WARNINGS, captured_warnings
 
-_PARSED: OrderedDict[tuple[str, bytes], mujoco.MjModel] = OrderedDict()
+_PARSED: OrderedDict[tuple[str, bytes], tuple[mujoco.MjModel, tuple[str, ...]]] = OrderedDict()
 _PARSED_LOCK = threading.Lock()  # a Dask worker may run tasks in threads
 PARSED_MODELS = 8
 """How many parsed MJCF files a process keeps (each is copied for every plant built from it)."""
@@ -84,25 +86,49 @@ def load_mjcf(path: Path) -> mujoco.MjModel:
     and copied for each plant (``mj_copyModel``: the same model, bit for bit), keyed by its
     resolved path and its whole text, so an edited file is parsed again. A file that names
     other files (``file=``: includes, meshes) is parsed every time, since they may change alone.
+
+    The compiler's warnings are captured (MuJoCo would print them and append them to
+    ``MUJOCO_LOG.TXT`` in the working directory) and issued as :class:`MujocoCompileWarning`,
+    one line each, at every load (Python shows a warning once per process by default).
     """
+    model, texts = _load(path)
+    _warn(texts)
+    return model
+
+
+def _load(path: Path) -> tuple[mujoco.MjModel, tuple[str, ...]]:
+    """:func:`load_mjcf`'s model (a fresh copy) and the compiler's warnings, one line each."""
     try:
         data = path.read_bytes()
     except OSError:  # unreadable: MuJoCo's own error names the problem, as before
-        return mujoco.MjModel.from_xml_path(str(path))
-    if mjcf_names_other_files(data):
-        return mujoco.MjModel.from_xml_path(str(path))
+        data = None
+    if data is None or mjcf_names_other_files(data):
+        return _parse(path)
     key = (str(path.resolve()), data)
     with _PARSED_LOCK:
         hit = _PARSED.get(key)
         if hit is not None:
             _PARSED.move_to_end(key)
     if hit is None:
-        hit = mujoco.MjModel.from_xml_path(str(path))  # ValueError: the caller names the file
+        hit = _parse(path)  # ValueError: the caller names the file
         with _PARSED_LOCK:
             _PARSED[key] = hit
             if len(_PARSED) > PARSED_MODELS:
                 _PARSED.popitem(last=False)
-    return copy.copy(hit)
+    return copy.copy(hit[0]), hit[1]
+
+
+def _parse(path: Path) -> tuple[mujoco.MjModel, tuple[str, ...]]:
+    """The compiled model and the compiler's warnings, each on one line naming the file."""
+    with captured_warnings() as texts:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    lines = ("; ".join(line.strip() for line in t.splitlines() if line.strip()) for t in texts)
+    return model, tuple(f"MuJoCo compiling {str(path)!r}: {line}" for line in lines)
+
+
+def _warn(texts: tuple[str, ...]) -> None:
+    for text in texts:
+        warnings.warn(text, MujocoCompileWarning, stacklevel=3)
 
 
 class MujocoPlant(MujocoSetup, RolloutPieces):
@@ -155,10 +181,13 @@ class MujocoPlant(MujocoSetup, RolloutPieces):
         if not path.is_file():
             raise PlantConfigError(f"MJCF file {str(path)!r} does not exist; check plant.model")
         try:
-            model = load_mjcf(path)
+            model, texts = _load(path)
         except ValueError as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "parse error"
             raise PlantConfigError(f"cannot load MJCF {str(path)!r}: {first}") from None
+        _warn(texts)
+        self.compile_warnings = texts
+        """MuJoCo's compiler warnings on the MJCF (issued as :class:`MujocoCompileWarning` too)."""
         self._path = path
         self._model = model
         self._general = actuators is not None or sensors is not None

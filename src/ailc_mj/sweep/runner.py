@@ -26,11 +26,13 @@ import math
 import os
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
 
+from .._warning import MujocoCompileWarning
 from .executors import SweepWorkerError, dask_executor, local_pool
 from .spec import RunSpec, SweepSpec, from_dict
 from .store import Row, SweepStore
@@ -44,7 +46,8 @@ def run_chunk(spec_data: dict[str, Any], run_ids: Sequence[int]) -> tuple[list[R
     spec = from_dict(spec_data)
     every = spec.expand()
     runs = [every[i] for i in run_ids]
-    return run_task(FileShipper().task(runs, [spec.config(r) for r in runs]))
+    run_rows, trial_rows, _ = run_task(FileShipper().task(runs, [spec.config(r) for r in runs]))
+    return run_rows, trial_rows
 
 
 def tasks_of(spec: SweepSpec, groups: Sequence[Sequence[RunSpec]], *, ship: bool = True) -> Iterator[Task]:
@@ -159,6 +162,7 @@ def _drain(
 ) -> None:
     """Keep up to ``window`` tasks in flight, collect their rows, ``flush`` them when due."""
     pending: set[concurrent.futures.Future[Any]] = set()
+    warned: set[str] = set()
     for task in tasks:
         pending.add(pool.submit(run_task, task))
         if len(pending) >= window:
@@ -166,9 +170,13 @@ def _drain(
     while pending:
         ready, pending = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
         for fut in ready:
-            run_rows, trial_rows = fut.result()
+            run_rows, trial_rows, notices = fut.result()
             buf_runs.extend(run_rows)
             buf_trials.extend(trial_rows)
+            for text in notices:
+                if text not in warned:  # once per sweep, however many workers met it
+                    warned.add(text)
+                    warnings.warn(text, MujocoCompileWarning, stacklevel=2)
         for task in tasks:  # refill the window
             pending.add(pool.submit(run_task, task))
             if len(pending) >= window:

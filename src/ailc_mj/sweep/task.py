@@ -146,17 +146,29 @@ def localize(config: ExperimentConfig, files: dict[str, ShippedFile]) -> Experim
     return dataclasses.replace(config, plant=plant, controller=ctrl)
 
 
-def run_task(task: Task) -> tuple[list[Row], list[Row]]:
-    """The worker's side: run the task's runs; returns (run rows, trial rows). Plain data.
+def run_task(task: Task) -> tuple[list[Row], list[Row], list[str]]:
+    """The worker's side: run the task's runs; returns (run rows, trial rows, warnings). Plain data.
 
     Runs that share a MuJoCo model structure advance in lock step, their trials batched into
-    one rollout (:func:`ailc_mj.loop.run_many`).
+    one rollout (:func:`ailc_mj.loop.run_many`). The warnings are MuJoCo's compiler's on the
+    task's MJCF files (:class:`~ailc_mj.plant.MujocoCompileWarning`), each once: the worker
+    does not print them, the sweep's main process issues them (one line each, not one per
+    worker; a worker on another machine has no terminal the user sees).
     """
+    import warnings
+
+    from .._warning import MujocoCompileWarning
     from ..experiment import build
     from ..loop import run_many
     from .metrics import TIMING, param_columns, run_metrics
 
-    exps = [build(localize(c, task.files)) for c in task.configs]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MujocoCompileWarning)
+        exps = [build(localize(c, task.files)) for c in task.configs]
+    notices = list(dict.fromkeys(w for e in exps for w in getattr(e.plant, "compile_warnings", ())))
+    for sha, f in task.files.items():  # a shipped file by the name it was sent with, not this cache's path
+        if sha in _CACHE:
+            notices = [n.replace(repr(_CACHE[sha]), repr(f.name)) for n in notices]
     sols = run_many([e.stepper() for e in exps], [e.plant for e in exps])
     run_rows: list[Row] = []
     trial_rows: list[Row] = []
@@ -168,7 +180,7 @@ def run_task(task: Task) -> tuple[list[Row], list[Row]]:
         for rec in sol.records:
             m = {k: v for k, v in rec.metrics(keyed).items() if k not in drop}
             trial_rows.append({"run": r.run, **m, **param_columns(names, rec.estimate, rec.std_errors)})
-    return run_rows, trial_rows
+    return run_rows, trial_rows, notices
 
 
 __all__ = ["FileShipper", "ShippedFile", "Task", "localize", "materialize", "run_task"]
