@@ -56,8 +56,12 @@ def fingerprint() -> dict[str, Any]:
     import numpy as np
     import scipy
     import scipy.linalg  # loads scipy's own OpenBLAS, for threadpoolctl to see
-    from numpy._core._multiarray_umath import __cpu_features__  # type: ignore[attr-defined]
     from threadpoolctl import threadpool_info
+
+    try:  # numpy 2
+        from numpy._core._multiarray_umath import __cpu_features__  # type: ignore[attr-defined]
+    except ImportError:  # numpy 1.26
+        from numpy.core._multiarray_umath import __cpu_features__  # type: ignore[attr-defined,no-redef]
 
     blas = sorted(
         f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
