@@ -191,7 +191,8 @@ def id_error_histogram(
         ax.set_xlim(bins.edges[0], bins.edges[-1])
         ax.set_xlabel(f"|{col}| = |hat - true| / true  (log bins)")
         ax.set_ylabel("runs")
-        ax.legend(fontsize=7, loc="upper right")
+        # the legend below the two-line note, which spans the axes' width
+        ax.legend(fontsize=7, loc="upper right", bbox_to_anchor=(1.0, 0.86))
         ax.text(
             0.02,
             0.97,
@@ -203,7 +204,7 @@ def id_error_histogram(
             va="top",
             fontsize=7,
         )
-        ax.set_ylim(0, ax.get_ylim()[1] * 1.25)  # room for the note
+        ax.set_ylim(0, ax.get_ylim()[1] * 1.5)  # room for the note and the legend
     if title:
         fig.suptitle(title)
     return fig
