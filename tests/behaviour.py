@@ -161,6 +161,9 @@ def current(name: str) -> str:
 
 
 NAMES = ("reproduce", *(f"sweep_{k}" for k in SWEEPS))
+# not comparable across numerics: the summary's numbers are percentiles of the tables' columns
+# (compared), among them z-scores of rounding-level errors
+NOT_ACROSS_NUMERICS = ("summary_numbers",)
 
 
 # --- directories written before the move, to be resumed after it ---------------------------------

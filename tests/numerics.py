@@ -104,6 +104,25 @@ def mismatch() -> str:
     return "; ".join(parts)
 
 
+def rows(columns: dict[str, list]) -> list[dict]:
+    """A table's columns (``to_pydict()``) as its rows (``to_pylist()``), for :func:`differences`."""
+    return [dict(zip(columns, values, strict=True)) for values in zip(*columns.values(), strict=True)]
+
+
+def assert_close_elsewhere(what: str, want: Any, got: Any, *, skip: tuple[str, ...] = ()) -> None:
+    """The comparison off the fixtures' numerics: say so (a warning naming what differs in
+    the fingerprint), and fail on any of :func:`differences`."""
+    import warnings
+
+    warnings.warn(
+        f"{what}: compared within rtol {RTOL:g} / atol {ATOL:g}, not bit for bit "
+        f"(the fixtures were written on other numerics: {mismatch()})",
+        stacklevel=2,
+    )
+    found = differences(want, got, skip=skip)
+    assert not found, f"{what} differs from its fixture beyond the tolerance:\n" + "\n".join(found)
+
+
 def differences(want: Any, got: Any, *, skip: tuple[str, ...] = (), limit: int = 20) -> list[str]:
     """Where ``got`` is not the same result as ``want`` on other arithmetic (plain JSON data).
 

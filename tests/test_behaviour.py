@@ -11,18 +11,21 @@ from __future__ import annotations
 
 import difflib
 import json
-import warnings
 
 import pytest
 
 import numerics
-from behaviour import FIXTURES, NAMES, current, fixture_path, resume_old_run, resume_old_sweep
+from behaviour import (
+    FIXTURES,
+    NAMES,
+    NOT_ACROSS_NUMERICS,
+    current,
+    fixture_path,
+    resume_old_run,
+    resume_old_sweep,
+)
 
 pytestmark = pytest.mark.slow
-
-# not comparable across numerics: the summary's numbers are percentiles of the tables' columns
-# (compared), among them z-scores of rounding-level errors
-_SKIP_ELSEWHERE = ("summary_numbers",)
 
 
 def _assert_same(name: str, want: str, got: str) -> None:
@@ -32,13 +35,7 @@ def _assert_same(name: str, want: str, got: str) -> None:
             diff = "".join(list(lines)[:80])
             pytest.fail(f"{name} differs from its fixture (exact: the fixture's numerics are this machine's):\n{diff}")
         return
-    warnings.warn(
-        f"{name}: compared within rtol {numerics.RTOL:g} / atol {numerics.ATOL:g}, not bit for bit "
-        f"(the fixtures were written on other numerics: {numerics.mismatch()})",
-        stacklevel=2,
-    )
-    found = numerics.differences(json.loads(want), json.loads(got), skip=_SKIP_ELSEWHERE)
-    assert not found, f"{name} differs from its fixture beyond the tolerance:\n" + "\n".join(found)
+    numerics.assert_close_elsewhere(name, json.loads(want), json.loads(got), skip=NOT_ACROSS_NUMERICS)
 
 
 @pytest.mark.slow

@@ -11,25 +11,14 @@ import pytest
 
 import numerics
 from behaviour import FIXTURES as BEHAVIOUR
+from behaviour import NAMES, NOT_ACROSS_NUMERICS
 
 OTHER = numerics.FIXTURES / "other_numerics"
-BEHAVIOUR_NAMES = (
-    "reproduce",
-    "sweep_robustness_map",
-    "sweep_grid",
-    "sweep_laws",
-    "sweep_nofilter",
-    "old_run",
-    "old_sweep",
-)
+BEHAVIOUR_NAMES = (*NAMES, "old_run", "old_sweep")
 
 
 def _other(name: str):
     return json.loads(gzip.decompress((OTHER / f"{name}.json.gz").read_bytes()))
-
-
-def _rows(columns: dict[str, list]) -> list[dict]:
-    return [dict(zip(columns, values, strict=True)) for values in zip(*columns.values(), strict=True)]
 
 
 @pytest.mark.parametrize("name", BEHAVIOUR_NAMES)
@@ -37,14 +26,14 @@ def test_the_earlier_machines_fixtures_are_the_same_results_within_the_tolerance
     """Written by the same code on another CPU (sessions 1-4), differing in the last bits."""
     want, got = _other(name), json.loads((BEHAVIOUR / f"{name}.json").read_text())
     assert want != got  # they do differ (else this tests nothing)
-    assert numerics.differences(want, got, skip=("summary_numbers",)) == []
+    assert numerics.differences(want, got, skip=NOT_ACROSS_NUMERICS) == []
 
 
 def test_the_earlier_machines_sweep_task_tables_are_the_same_within_the_tolerance() -> None:
     want = _other("sweep_tiny_before")
     got = json.loads((numerics.FIXTURES / "sweep_tiny_before.json").read_text())
     for table in ("runs", "trials"):
-        assert numerics.differences(_rows(want[table]), _rows(got[table])) == []
+        assert numerics.differences(numerics.rows(want[table]), numerics.rows(got[table])) == []
 
 
 def _laws() -> dict:

@@ -17,7 +17,6 @@ from __future__ import annotations
 import json
 import math
 import shutil
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -61,14 +60,8 @@ def test_sweep_tables_equal_the_tables_from_before_the_task_rework(
         _assert_same_columns(runs.to_pydict(), before["runs"], "runs")
         _assert_same_columns(trials.to_pydict(), before["trials"], "trials")
         return
-    warnings.warn(f"compared within tolerance, not bit for bit: {numerics.mismatch()}", stacklevel=1)
     for what, table in (("runs", runs), ("trials", trials)):
-        found = numerics.differences(_rows(before[what]), table.to_pylist())
-        assert not found, f"{what} differ from before beyond the tolerance:\n" + "\n".join(found)
-
-
-def _rows(columns: dict[str, list]) -> list[dict]:
-    return [dict(zip(columns, values, strict=True)) for values in zip(*columns.values(), strict=True)]
+        numerics.assert_close_elsewhere(what, numerics.rows(before[what]), table.to_pylist())
 
 
 def test_a_task_runs_without_the_model_file_it_was_built_from(tmp_path: Path) -> None:
